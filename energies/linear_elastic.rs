@@ -35,6 +35,15 @@ impl EnergyDensity for LinearElastic {
         eps * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * eps.trace())
     }
 
+    /// ψ and the closed-form P and tangent below, bundled (what elements
+    /// call).
+    fn psi_stress_tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+        (self.psi(f), self.first_piola(f), self.tangent(f))
+    }
+
     fn tangent<const D: usize, const DD: usize>(
         &self,
         _f: &SMatrix<f64, D, D>,

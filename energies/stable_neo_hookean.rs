@@ -87,6 +87,15 @@ impl EnergyDensity for StableNeoHookean {
         f * (mu * (1.0 - 1.0 / (i1 + 1.0))) + cofactor(f) * (lambda * dj)
     }
 
+    /// ψ and the closed-form P and tangent below, bundled (what elements
+    /// call).
+    fn psi_stress_tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+        (self.psi(f), self.first_piola(f), self.tangent(f))
+    }
+
     fn tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,

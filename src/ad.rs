@@ -293,17 +293,21 @@ mod tests {
                 g.as_slice(),
                 1e-12,
             );
-            // The trait defaults and AdOnly agree with the free functions.
-            let (d0, d1, d2) = m.psi_stress_tangent::<D, DD>(f);
-            assert_eq!((d1, d2), (p1, a));
-            assert_close(&format!("{what} default ψ"), &[d0], &[psi], 1e-12);
-            assert_eq!(AdOnly(PsiOnly(&m)).psi_stress_tangent::<D, DD>(f).2, a);
+            // The trait defaults and AdOnly agree with the free functions:
+            // the bundled default is the one tape pass, bit for bit.
+            assert_eq!(m.first_piola(f), p1);
+            assert_eq!(m.psi_stress_tangent::<D, DD>(f), (psi_ad, p, a));
+            assert_eq!(AdOnly(PsiOnly(Borrowed(&m))).psi_stress_tangent::<D, DD>(f).2, a);
         }
     }
 
-    impl<M: EnergyDensity> EnergyDensity for &M {
+    /// A borrowed material (`&M` cannot implement `EnergyDensity`: the
+    /// blanket impl for `IsotropicDensity` types reserves it).
+    struct Borrowed<'a, M>(&'a M);
+
+    impl<M: EnergyDensity> EnergyDensity for Borrowed<'_, M> {
         fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-            (**self).psi(f)
+            self.0.psi(f)
         }
     }
 

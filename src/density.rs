@@ -68,8 +68,15 @@ pub trait EnergyDensity: Send + Sync {
         ad::tangent(self, f)
     }
 
-    /// ψ, P and ∂P/∂F together. The default calls the three methods above;
-    /// override it when a closed form shares work between them.
+    /// ψ, P and ∂P/∂F together: what elements call to build a Hessian. The
+    /// default is one second-order AD pass ([`ad::psi_stress_tangent`]),
+    /// whatever the methods above do, so that a material written as ψ alone
+    /// pays for one pass, not three.
+    ///
+    /// A material with a hand-coded [`tangent`](Self::tangent) overrides
+    /// this method too (with its closed forms, or simply
+    /// `(self.psi(f), self.first_piola(f), self.tangent(f))`); otherwise
+    /// its Hessians keep coming from AD — still correct, only slower.
     fn psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
@@ -77,7 +84,7 @@ pub trait EnergyDensity: Send + Sync {
     where
         Self: Sized,
     {
-        (self.psi(f), self.first_piola(f), self.tangent(f))
+        ad::psi_stress_tangent(self, f)
     }
 
     /// The tangent ∂P/∂F made positive semi-definite as `projection` says

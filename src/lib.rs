@@ -57,6 +57,7 @@ pub mod error;
 pub mod explicit;
 pub mod implicit_euler;
 pub mod integrator;
+pub mod isotropic;
 pub mod lame;
 pub mod line_search;
 pub mod linear_solver;
@@ -79,6 +80,7 @@ pub mod xpbd;
 
 pub use density::EnergyDensity;
 pub use error::{Error, Result};
+pub use isotropic::{Invariants, IsotropicDensity};
 pub use lame::Lame;
 pub use projection::Projection;
 pub use scalar::Real;
@@ -93,6 +95,7 @@ pub mod prelude {
     pub use crate::constraint::{Constraint, ConstraintKind};
     pub use crate::density::EnergyDensity;
     pub use crate::error::{positive_parameter, Error, Result};
+    pub use crate::isotropic::{Invariants, IsotropicDensity};
     pub use crate::lame::Lame;
     pub use crate::math::*;
     pub use crate::projection::{project_isotropic, project_symmetric, Projection, StretchHessian};

@@ -16,9 +16,12 @@
 use ergon::ad;
 use ergon::energies::*;
 use ergon::prelude::*;
-use nalgebra::{Rotation2, Rotation3, Unit};
+use nalgebra::Rotation2;
 use proptest::prelude::*;
-use std::f64::consts::{PI, TAU};
+
+#[path = "common/deformation.rs"]
+mod deformation;
+use deformation::{deformation2, deformation3, rotation2, rotation3, rotation3_about};
 
 // ---------------------------------------------------------------------------
 // Helpers
@@ -91,10 +94,6 @@ fn diag3(a: f64, b: f64, c: f64) -> Matrix3<f64> {
     Matrix3::from_diagonal(&Vector3::new(a, b, c))
 }
 
-fn rotation3_about(axis: Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle).into_inner()
-}
-
 /// The singular values of F (nalgebra's SVD, independent of ergon's polar
 /// iteration).
 fn singular_values<const D: usize>(f: &SMatrix<f64, D, D>) -> Vec<f64> {
@@ -107,57 +106,8 @@ fn singular_values<const D: usize>(f: &SMatrix<f64, D, D>) -> Vec<f64> {
 }
 
 // ---------------------------------------------------------------------------
-// Strategies: F = U diag(σ) Vᵀ with det F ∈ [0.2, 5]
+// Strategies (F = U diag(σ) Vᵀ with det F ∈ [0.2, 5]: tests/common/deformation.rs)
 // ---------------------------------------------------------------------------
-
-fn rotation3() -> impl Strategy<Value = Matrix3<f64>> {
-    (-1.0..=1.0f64, 0.0..TAU, -PI..=PI).prop_map(|(z, phi, angle)| {
-        let s = (1.0 - z * z).sqrt();
-        rotation3_about(Vector3::new(s * phi.cos(), s * phi.sin(), z), angle)
-    })
-}
-
-fn rotation2() -> impl Strategy<Value = Matrix2<f64>> {
-    (-PI..=PI).prop_map(|angle| Rotation2::new(angle).into_inner())
-}
-
-/// Singular values with product in [0.2, 5]. Mode 0–3: generic; 4: σ₀ ≈ σ₁
-/// (relative gap 10⁻¹²–10⁻⁴); 5: all nearly equal; 6: all exactly equal
-/// (F a scaled rotation); 7: all one (F a rotation).
-fn sigma<const D: usize>() -> impl Strategy<Value = SVector<f64, D>> {
-    (
-        0.2f64.ln()..=5f64.ln(),
-        prop::array::uniform3(-0.7..=0.7f64),
-        0u8..8,
-        -12.0..=-4.0f64,
-        any::<bool>(),
-    )
-        .prop_map(|(log_det, mut r, mode, gap_exponent, sign)| {
-            let gap = if sign { 1.0 } else { -1.0 } * 10f64.powf(gap_exponent);
-            match mode {
-                4 => r[1] = r[0] + gap,
-                5 => {
-                    r[1] = r[0] + gap;
-                    r[2] = r[0] - 0.7 * gap;
-                }
-                6 => r = [0.0; 3],
-                7 => return SVector::repeat(1.0),
-                _ => {}
-            }
-            let mean = r[..D].iter().sum::<f64>() / D as f64;
-            SVector::from_fn(|i, _| (r[i] - mean + log_det / D as f64).exp())
-        })
-}
-
-fn deformation3() -> impl Strategy<Value = Matrix3<f64>> {
-    (rotation3(), sigma::<3>(), rotation3())
-        .prop_map(|(u, s, v)| u * Matrix3::from_diagonal(&s) * v.transpose())
-}
-
-fn deformation2() -> impl Strategy<Value = Matrix2<f64>> {
-    (rotation2(), sigma::<2>(), rotation2())
-        .prop_map(|(u, s, v)| u * Matrix2::from_diagonal(&s) * v.transpose())
-}
 
 /// Poisson's ratio of the random test material (auxetic to nearly
 /// incompressible).

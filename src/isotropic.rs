@@ -1,0 +1,353 @@
+//! Isotropic energies written in the invariants of C = FᵀF, and
+//! differentiated there.
+//!
+//! An isotropic hyperelastic energy depends on F only through three
+//! invariants,
+//!
+//! I₁ = tr C = ‖F‖²_F,  I₂ = ½(I₁² − tr C²),  J = det F
+//!
+//! (I₂ = ‖cof F‖²_F in 3D and J² in 2D; I₃ = det C = J²). Write
+//! ψ̂(I₁, I₂, J) once as an [`IsotropicDensity`] and the type is an
+//! [`EnergyDensity`]: AD then works over 3 numbers instead of the D² entries
+//! of F, and the chain rule to F is closed form,
+//!
+//! P = Σₐ ψ̂ₐ ∂Iₐ/∂F,
+//! ∂P/∂F = Σₐ ψ̂ₐ ∂²Iₐ/∂F² + Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ/∂F) vec(∂I_b/∂F)ᵀ,
+//!
+//! with ψ̂ₐ = ∂ψ̂/∂Iₐ and
+//!
+//! - ∂I₁/∂F = 2F, ∂²I₁/∂F_ij∂F_kl = 2 δᵢₖδⱼₗ;
+//! - ∂I₂/∂F = 2(I₁F − FC), ∂²I₂/∂F_ij∂F_kl = 4 F_ij F_kl + 2 I₁ δᵢₖδⱼₗ
+//!   − 2 (δᵢₖ C_jl + F_il F_kj + B_ik δⱼₗ), B = FFᵀ;
+//! - ∂J/∂F = cof F, ∂²J/∂F² = [`det_hessian`].
+//!
+//! Terms whose ψ̂ derivative is zero are skipped, so a model that ignores
+//! I₂ does not pay for it. The projected tangent uses the analytic
+//! eigensystem of Smith, De Goes and Kim (2019) in 3D
+//! ([`project_isotropic`]), with the singular-value quotients in closed form
+//! from the same three derivatives (no division by σᵢ − σⱼ):
+//! shear (ψ̂ᵢ − ψ̂ⱼ)/(σᵢ − σⱼ) = 2ψ̂₁ + 2ψ̂₂(σₖ² − σᵢσⱼ) − ψ̂_J σₖ and
+//! rotation (ψ̂ᵢ + ψ̂ⱼ)/(σᵢ + σⱼ) = 2ψ̂₁ + 2ψ̂₂(σₖ² + σᵢσⱼ) + ψ̂_J σₖ,
+//! {i, j, k} = {0, 1, 2}.
+//!
+//! Reference: Bonet & Wood, *Nonlinear Continuum Mechanics for Finite
+//! Element Analysis* (2008), §6.4; Smith, De Goes, Kim, "Analytic
+//! Eigensystems for Isotropic Distortion Energies", TOG 38(1), 2019.
+//!
+//! ```
+//! use ergon::prelude::*;
+//!
+//! /// Neo-Hookean, ψ = μ/2 (I₁ − D) − μ ln J + λ/2 ln² J.
+//! struct MyNeoHookean { mu: f64, lambda: f64 }
+//!
+//! impl IsotropicDensity for MyNeoHookean {
+//!     fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+//!         if inv.j <= 0.0 { return T::from(f64::INFINITY); }
+//!         let ln_j = inv.j.ln();
+//!         (inv.i1 - inv.dim as f64) * (0.5 * self.mu) - ln_j * self.mu
+//!             + ln_j * ln_j * (0.5 * self.lambda)
+//!     }
+//! }
+//!
+//! let m = MyNeoHookean { mu: 1.0, lambda: 2.0 };
+//! let f = Matrix3::new(1.1, 0.1, 0.0, 0.0, 0.9, 0.0, 0.0, 0.0, 1.0);
+//! let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&f); // invariant-space AD
+//! let (psi_f, p_f, a_f) = ergon::ad::psi_stress_tangent::<_, 3, 9>(&m, &f); // AD over F
+//! assert!((psi - psi_f).abs() < 1e-14 && (p - p_f).norm() < 1e-13);
+//! assert!((a - a_f).norm() < 1e-12 * a.norm());
+//! ```
+
+use crate::density::EnergyDensity;
+use crate::math::{cofactor, det, det_hessian, AssertDim, AssertSquare};
+use crate::projection::{project_isotropic, Projection, StretchHessian};
+use crate::scalar::Real;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// The invariants an isotropic energy depends on, for a D × D deformation
+/// gradient F with C = FᵀF.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Invariants<T> {
+    /// I₁ = tr C = ‖F‖²_F.
+    pub i1: T,
+    /// I₂ = ½(I₁² − tr C²) (‖cof F‖²_F in 3D, J² in 2D).
+    pub i2: T,
+    /// J = det F.
+    pub j: T,
+    /// The dimension D (2 or 3), for terms such as I₁ − D.
+    pub dim: usize,
+}
+
+impl<T: Real> Invariants<T> {
+    /// The invariants of F.
+    pub fn of<const D: usize>(f: &SMatrix<T, D, D>) -> Self {
+        let () = AssertDim::<D>::OK;
+        // C = FᵀF entry by entry (nalgebra's generic product is slow for
+        // dual scalars); tr C² = ‖C‖²_F as C is symmetric.
+        let mut i1 = T::zero();
+        let mut tr_c2 = T::zero();
+        for j in 0..D {
+            for i in 0..=j {
+                let cij = (0..D).fold(T::zero(), |s, k| s + f[(k, i)] * f[(k, j)]);
+                if i == j {
+                    i1 += cij;
+                    tr_c2 += cij * cij;
+                } else {
+                    tr_c2 += cij * cij * 2.0;
+                }
+            }
+        }
+        Self {
+            i1,
+            i2: (i1 * i1 - tr_c2) * 0.5,
+            j: det(f),
+            dim: D,
+        }
+    }
+
+    /// I₃ = det C = J².
+    pub fn i3(&self) -> T {
+        self.j * self.j
+    }
+}
+
+/// An isotropic hyperelastic energy density written as ψ̂(I₁, I₂, J) (see
+/// the [module documentation](self)). Every `IsotropicDensity` is an
+/// [`EnergyDensity`] whose stress and tangent come from AD over the three
+/// invariants and the closed-form chain rule.
+///
+/// Return +∞ where the model is undefined (J ≤ 0 for a model with ln J):
+/// P and the tangent are then zero, as for every [`EnergyDensity`].
+pub trait IsotropicDensity: Send + Sync {
+    /// ψ̂(I₁, I₂, J), energy per unit rest volume (or area in 2D).
+    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T;
+}
+
+/// ψ̂ and its first and second derivatives w.r.t. (I₁, I₂, J) at `inv`, by
+/// second-order AD (num-dual, 3 variables).
+fn invariant_derivatives<M: IsotropicDensity + ?Sized>(
+    m: &M,
+    inv: &Invariants<f64>,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let dim = inv.dim;
+    num_dual::hessian(
+        |x| {
+            m.psi_invariants(&Invariants {
+                i1: x[0],
+                i2: x[1],
+                j: x[2],
+                dim,
+            })
+        },
+        &Vector3::new(inv.i1, inv.i2, inv.j),
+    )
+}
+
+/// ∂I₁/∂F, ∂I₂/∂F and ∂J/∂F.
+fn invariant_gradients<const D: usize>(
+    f: &SMatrix<f64, D, D>,
+    i1: f64,
+) -> [SMatrix<f64, D, D>; 3] {
+    let fc = f * (f.transpose() * f);
+    [f * 2.0, (f * i1 - fc) * 2.0, cofactor(f)]
+}
+
+/// H += s vec(U) vec(V)ᵀ + s vec(V) vec(U)ᵀ on the lower triangle (r ≥ c);
+/// with U = V, pass s/2.
+fn add_sym_outer<const D: usize, const DD: usize>(
+    h: &mut SMatrix<f64, DD, DD>,
+    u: &SMatrix<f64, D, D>,
+    v: &SMatrix<f64, D, D>,
+    s: f64,
+) {
+    let (u, v) = (u.as_slice(), v.as_slice());
+    for c in 0..DD {
+        let (uc, vc) = (s * u[c], s * v[c]);
+        for r in c..DD {
+            h[(r, c)] += u[r] * vc + v[r] * uc;
+        }
+    }
+}
+
+/// H += s ∂²I₂/∂F² on the lower triangle (module documentation).
+fn add_i2_hessian<const D: usize, const DD: usize>(
+    h: &mut SMatrix<f64, DD, DD>,
+    f: &SMatrix<f64, D, D>,
+    i1: f64,
+    s: f64,
+) {
+    let c = f.transpose() * f;
+    let b = f * f.transpose();
+    for l in 0..D {
+        for k in 0..D {
+            let col = k + D * l;
+            for j in 0..D {
+                for i in 0..D {
+                    let row = i + D * j;
+                    if row < col {
+                        continue;
+                    }
+                    let mut v = 4.0 * f[(i, j)] * f[(k, l)] - 2.0 * f[(i, l)] * f[(k, j)];
+                    if i == k {
+                        v -= 2.0 * c[(j, l)];
+                    }
+                    if j == l {
+                        v -= 2.0 * b[(i, k)];
+                        if i == k {
+                            v += 2.0 * i1;
+                        }
+                    }
+                    h[(row, col)] += s * v;
+                }
+            }
+        }
+    }
+}
+
+impl<M: IsotropicDensity> EnergyDensity for M {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        self.psi_invariants(&Invariants::of(f))
+    }
+
+    /// P = Σₐ ψ̂ₐ ∂Iₐ/∂F (first derivatives of ψ̂ by AD).
+    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+        let inv = Invariants::of(f);
+        let dim = inv.dim;
+        let (_, d) = num_dual::gradient(
+            |x| {
+                self.psi_invariants(&Invariants {
+                    i1: x[0],
+                    i2: x[1],
+                    j: x[2],
+                    dim,
+                })
+            },
+            &Vector3::new(inv.i1, inv.i2, inv.j),
+        );
+        stress(f, inv.i1, &d)
+    }
+
+    fn tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> SMatrix<f64, DD, DD> {
+        self.psi_stress_tangent(f).2
+    }
+
+    /// ψ, P and ∂P/∂F from one second-order AD pass over (I₁, I₂, J) and
+    /// the chain rule of the module documentation.
+    fn psi_stress_tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+        let () = AssertSquare::<D, DD>::OK;
+        let inv = Invariants::of(f);
+        let (psi, d, dd) = invariant_derivatives(self, &inv);
+        let g = invariant_gradients(f, inv.i1);
+        let p = combine(&g, &d);
+        let mut a = SMatrix::<f64, DD, DD>::zeros();
+        // Σₐ ψ̂ₐ ∂²Iₐ/∂F²
+        if d[0] != 0.0 {
+            for r in 0..DD {
+                a[(r, r)] = 2.0 * d[0];
+            }
+        }
+        if d[1] != 0.0 {
+            add_i2_hessian(&mut a, f, inv.i1, d[1]);
+        }
+        if d[2] != 0.0 {
+            let hj: SMatrix<f64, DD, DD> = det_hessian(f);
+            for c in 0..DD {
+                for r in c..DD {
+                    a[(r, c)] += d[2] * hj[(r, c)];
+                }
+            }
+        }
+        // Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ) vec(∂I_b)ᵀ
+        for x in 0..3 {
+            for y in 0..=x {
+                let s = dd[(x, y)];
+                if s != 0.0 {
+                    add_sym_outer(&mut a, &g[x], &g[y], if x == y { 0.5 * s } else { s });
+                }
+            }
+        }
+        for c in 0..DD {
+            for r in 0..c {
+                a[(r, c)] = a[(c, r)];
+            }
+        }
+        (psi, p, a)
+    }
+
+    /// The analytic eigensystem in 3D (module documentation), the numeric
+    /// projection in 2D.
+    fn projected_tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        projection: Projection,
+    ) -> SMatrix<f64, DD, DD> {
+        project_isotropic(self, f, projection, true, |s| stretch_hessian(self, s))
+    }
+}
+
+/// P = Σₐ ψ̂ₐ ∂Iₐ/∂F from the derivatives `d` of ψ̂.
+fn stress<const D: usize>(f: &SMatrix<f64, D, D>, i1: f64, d: &Vector3<f64>) -> SMatrix<f64, D, D> {
+    combine(&invariant_gradients(f, i1), d)
+}
+
+/// Σₐ dₐ gₐ, skipping zero coefficients.
+fn combine<const D: usize>(g: &[SMatrix<f64, D, D>; 3], d: &SVector<f64, 3>) -> SMatrix<f64, D, D> {
+    let mut p = SMatrix::zeros();
+    for (ga, &da) in g.iter().zip(d.iter()) {
+        if da != 0.0 {
+            p += ga * da;
+        }
+    }
+    p
+}
+
+/// ∂²ψ̂/∂σᵢ∂σⱼ and the pair quotients of [`StretchHessian`] from ψ̂'s
+/// derivatives in invariant space, at signed singular values σ.
+fn stretch_hessian<M: IsotropicDensity + ?Sized>(m: &M, s: &Vector3<f64>) -> StretchHessian {
+    let (s0, s1, s2) = (s[0], s[1], s[2]);
+    let sq = s.map(|x| x * x);
+    let inv = Invariants {
+        i1: sq.sum(),
+        i2: sq[0] * sq[1] + sq[0] * sq[2] + sq[1] * sq[2],
+        j: s0 * s1 * s2,
+        dim: 3,
+    };
+    let (_, d, dd) = invariant_derivatives(m, &inv);
+    // ∂Iₐ/∂σᵢ as the columns of a 3 × 3 (row i, column a).
+    let other = |i: usize| match i {
+        0 => s1 * s2,
+        1 => s0 * s2,
+        _ => s0 * s1,
+    };
+    let di = Matrix3::from_fn(|i, a| match a {
+        0 => 2.0 * s[i],
+        1 => 2.0 * s[i] * (inv.i1 - sq[i]),
+        _ => other(i),
+    });
+    let third = |i: usize, j: usize| s[3 - i - j];
+    let scaling = Matrix3::from_fn(|i, j| {
+        let second = if i == j {
+            2.0 * d[0] + 2.0 * d[1] * (inv.i1 - sq[i])
+        } else {
+            4.0 * d[1] * s[i] * s[j] + d[2] * third(i, j)
+        };
+        second + (di.row(i) * dd * di.row(j).transpose())[0]
+    });
+    const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+    let pair = |sign: f64| {
+        PAIRS.map(|(i, j)| {
+            let k = third(i, j);
+            2.0 * d[0] + 2.0 * d[1] * (k * k + sign * s[i] * s[j]) + sign * d[2] * k
+        })
+    };
+    StretchHessian {
+        scaling,
+        shear: pair(-1.0),
+        rotation: pair(1.0),
+    }
+}
