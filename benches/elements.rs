@@ -4,9 +4,12 @@
 //! Run with `cargo bench --bench elements` (results: BENCHMARKS.md). Groups:
 //! - `materials`: per model, ψ, ψ + P and ψ + P + ∂P/∂F at one fixed F,
 //!   hand-coded (the model's overrides) and by AD (`ergon::ad`);
+//!   For Neo-Hookean also `ad-invariants`: the same ψ written as an
+//!   [`IsotropicDensity`] (AD over I₁, I₂, J and the closed-form chain rule);
 //! - `tet4`: `Tet4<NeoHookean>` energy + gradient (+ Hessian) with the
-//!   hand-coded material and with [`AdOnly`], which forwards only ψ so that
-//!   every derivative comes from AD.
+//!   hand-coded material, with [`AdOnly`], which forwards only ψ so that
+//!   every derivative comes from AD (one tape pass over the 9 entries of F),
+//!   and with the invariant-space Neo-Hookean.
 //!
 //! To add a group, write `fn my_group(c: &mut Criterion)` using
 //! [`modest_group`] and append it to `criterion_group!` at the bottom.
@@ -39,21 +42,20 @@ impl<M: EnergyDensity> EnergyDensity for AdOnly<M> {
     }
 }
 
-/// Like [`AdOnly`], but `psi_stress_tangent` is one second-order AD pass
-/// (`ergon::ad::psi_stress_tangent`) instead of the trait default's three
-/// separate calls: shows what the default's repeated work costs.
-struct AdFused<M>(M);
+/// The seed's Neo-Hookean written in invariants, ψ̂(I₁, I₂, J) =
+/// μ/2 (I₁ − 3) − μ ln J + λ/2 ln² J: AD over the 3 invariants and the
+/// framework's closed-form chain rule to F ([`IsotropicDensity`]). No
+/// hand-coded derivative anywhere.
+struct NeoHookeanInvariants(Lame);
 
-impl<M: EnergyDensity> EnergyDensity for AdFused<M> {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi(f)
-    }
-
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        ad::psi_stress_tangent(self, f)
+impl IsotropicDensity for NeoHookeanInvariants {
+    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+        let Lame { mu, lambda } = self.0;
+        if inv.j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let ln_j = inv.j.ln();
+        (inv.i1 - inv.dim as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda)
     }
 }
 
@@ -94,6 +96,13 @@ fn bench_material<M: EnergyDensity>(c: &mut Criterion, name: &str, m: &M) {
 fn materials(c: &mut Criterion) {
     let l = lame();
     bench_material(c, "NeoHookean", &NeoHookean::new(l));
+    let inv = NeoHookeanInvariants(l);
+    let f = deformation();
+    let mut g = modest_group(c, "NeoHookean");
+    g.bench_function("psi+P+tangent/ad-invariants", |b| {
+        b.iter(|| inv.psi_stress_tangent::<3, 9>(black_box(&f)))
+    });
+    g.finish();
     bench_material(c, "StVK", &StVK::new(l));
     bench_material(c, "Corotated", &Corotated::new(l));
     bench_material(
@@ -117,7 +126,7 @@ fn tet4(c: &mut Criterion) {
     let nh = NeoHookean::new(lame());
     let hand = Tet4::new(&rest, nh).expect("non-degenerate");
     let by_ad = Tet4::new(&rest, AdOnly(nh)).expect("non-degenerate");
-    let fused = Tet4::new(&rest, AdFused(nh)).expect("non-degenerate");
+    let by_invariants = Tet4::new(&rest, NeoHookeanInvariants(lame())).expect("non-degenerate");
     let mut g = modest_group(c, "Tet4<NeoHookean>");
     g.bench_function("energy+gradient/hand", |b| {
         b.iter(|| {
@@ -138,8 +147,8 @@ fn tet4(c: &mut Criterion) {
     g.bench_function("energy+gradient+hessian/ad", |b| {
         b.iter(|| by_ad.energy_gradient_hessian(black_box(&x)))
     });
-    g.bench_function("energy+gradient+hessian/ad-fused", |b| {
-        b.iter(|| fused.energy_gradient_hessian(black_box(&x)))
+    g.bench_function("energy+gradient+hessian/ad-invariants", |b| {
+        b.iter(|| by_invariants.energy_gradient_hessian(black_box(&x)))
     });
     g.finish();
 }

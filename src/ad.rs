@@ -297,7 +297,12 @@ mod tests {
             // the bundled default is the one tape pass, bit for bit.
             assert_eq!(m.first_piola(f), p1);
             assert_eq!(m.psi_stress_tangent::<D, DD>(f), (psi_ad, p, a));
-            assert_eq!(AdOnly(PsiOnly(Borrowed(&m))).psi_stress_tangent::<D, DD>(f).2, a);
+            assert_eq!(
+                AdOnly(PsiOnly(Borrowed(&m)))
+                    .psi_stress_tangent::<D, DD>(f)
+                    .2,
+                a
+            );
         }
     }
 

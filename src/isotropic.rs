@@ -143,10 +143,7 @@ fn invariant_derivatives<M: IsotropicDensity + ?Sized>(
 }
 
 /// ∂I₁/∂F, ∂I₂/∂F and ∂J/∂F.
-fn invariant_gradients<const D: usize>(
-    f: &SMatrix<f64, D, D>,
-    i1: f64,
-) -> [SMatrix<f64, D, D>; 3] {
+fn invariant_gradients<const D: usize>(f: &SMatrix<f64, D, D>, i1: f64) -> [SMatrix<f64, D, D>; 3] {
     let fc = f * (f.transpose() * f);
     [f * 2.0, (f * i1 - fc) * 2.0, cofactor(f)]
 }
