@@ -50,7 +50,7 @@ struct NeoHookeanInvariants(Lame);
 
 impl IsotropicDensity for NeoHookeanInvariants {
     fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda } = self.0;
+        let Lame { mu, lambda, .. } = self.0;
         if inv.j <= 0.0 {
             return T::from(f64::INFINITY);
         }

@@ -64,7 +64,7 @@ impl MyMaterial {
 
 impl EnergyDensity for MyMaterial {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let j = det(f);
         if j <= 0.0 {
             return T::from(f64::INFINITY);
@@ -75,7 +75,7 @@ impl EnergyDensity for MyMaterial {
 
     // Optional: a closed-form P. Delete this method to use AD instead.
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let j = det(f);
         if j <= 0.0 {
             return SMatrix::zeros();

@@ -81,7 +81,7 @@ impl EnergyDensity for Corotated {
         if j == 0.0 || !j.is_finite() {
             return SMatrix::zeros();
         }
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         project_isotropic(self, f, projection, false, |s| {
             let tr = s.sum() - 3.0;
             StretchHessian {
@@ -111,7 +111,7 @@ impl Corotated {
         r: &SMatrix<f64, D, D>,
         s: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let tr = s.trace() - D as f64;
         tangent_from_directional(|df| {
             let dr = polar_rotation_derivative(r, s, df);

@@ -48,7 +48,7 @@ impl EnergyDensity for LinearElastic {
         &self,
         _f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let id = SMatrix::<f64, D, D>::identity();
         let mut a = vec_outer::<D, DD>(&id, &id) * lambda;
         for j in 0..D {
@@ -68,7 +68,7 @@ impl EnergyDensity for LinearElastic {
         _f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let d = D as f64;
         let (dev, skew, vol) = (
             projection.apply(2.0 * mu),

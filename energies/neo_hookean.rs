@@ -42,7 +42,7 @@ impl EnergyDensity for NeoHookean {
         let Some(f_inv) = inverse(f).filter(|_| j > 0.0) else {
             return SMatrix::zeros();
         };
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         f * mu + f_inv.transpose() * (lambda * j.ln() - mu)
     }
 
@@ -66,7 +66,7 @@ impl EnergyDensity for NeoHookean {
         let Some(g) = inverse(f).filter(|_| j > 0.0) else {
             return (f64::INFINITY, SMatrix::zeros(), SMatrix::zeros());
         };
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let ln_j = j.ln();
         let psi =
             (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
@@ -86,7 +86,7 @@ impl EnergyDensity for NeoHookean {
         if det(f) <= 0.0 {
             return SMatrix::zeros();
         }
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         project_isotropic(self, f, projection, true, |s| {
             let ln_j = (s[0] * s[1] * s[2]).ln();
             let c = mu - lambda * ln_j;
@@ -119,7 +119,7 @@ impl NeoHookean {
         g: &SMatrix<f64, D, D>,
         ln_j: f64,
     ) -> SMatrix<f64, DD, DD> {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let c = mu - lambda * ln_j;
         let g_t = g.transpose();
         let mut a = vec_outer::<D, DD>(&g_t, &g_t) * lambda;

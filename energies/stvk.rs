@@ -50,7 +50,7 @@ impl EnergyDensity for StVK {
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         let s = self.second_piola(f);
         let b = f * f.transpose();
         let mut a = vec_outer::<D, DD>(f, f) * lambda;
@@ -82,7 +82,7 @@ impl EnergyDensity for StVK {
         f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        let Lame { mu, lambda } = self.lame;
+        let Lame { mu, lambda, .. } = self.lame;
         project_isotropic(self, f, projection, false, |s| {
             let t = 0.5 * lambda * (s.norm_squared() - 3.0);
             StretchHessian {

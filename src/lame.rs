@@ -4,7 +4,14 @@ use crate::error::{Error, Result};
 
 /// Lamé parameters of an isotropic material: shear modulus `mu` (μ) and
 /// first parameter `lambda` (λ), both in pascal.
+///
+/// Every value comes from a validating constructor,
+/// [`from_young_poisson`](Self::from_young_poisson) or [`new`](Self::new)
+/// (the struct is `#[non_exhaustive]`: outside ergon it cannot be built as a
+/// literal, so a material never sees unchecked parameters). Read the fields
+/// directly, or destructure with `let Lame { mu, lambda, .. } = lame;`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Lame {
     /// Shear modulus μ.
     pub mu: f64,

@@ -23,7 +23,7 @@ struct NeoHookeanInv(Lame);
 
 impl IsotropicDensity for NeoHookeanInv {
     fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda } = self.0;
+        let Lame { mu, lambda, .. } = self.0;
         if inv.j <= 0.0 {
             return T::from(f64::INFINITY);
         }
@@ -38,7 +38,7 @@ struct StVKInv(Lame);
 
 impl IsotropicDensity for StVKInv {
     fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda } = self.0;
+        let Lame { mu, lambda, .. } = self.0;
         let d = inv.dim as f64;
         let tr_e = (inv.i1 - d) * 0.5;
         let e_e = (inv.i1 * inv.i1 - inv.i2 * 2.0 - inv.i1 * 2.0 + d) * 0.25;
@@ -199,7 +199,7 @@ fn inadmissible_states_give_infinity_and_zero_derivatives() {
 
 #[test]
 fn the_rest_state_is_stress_free_with_the_linear_elastic_tangent() {
-    let Lame { mu, lambda } = lame();
+    let Lame { mu, lambda, .. } = lame();
     let m = NeoHookeanInv(lame());
     let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&Matrix3::identity());
     assert_eq!(psi, 0.0);

@@ -213,7 +213,7 @@ fn check_psi_formulas<const D: usize>(
     l: Lame,
     f: &SMatrix<f64, D, D>,
 ) -> Result<(), TestCaseError> {
-    let Lame { mu, lambda } = l;
+    let Lame { mu, lambda, .. } = l;
     let id = SMatrix::<f64, D, D>::identity();
     let sigma = singular_values(f);
     let sum_sq = |v: &SMatrix<f64, D, D>| v.component_mul(v).sum();
@@ -460,7 +460,7 @@ fn linear_elasticity_is_not_rotation_invariant() {
 /// (ψ, P₁₁, P₂₂) of each model under F = diag(s, 1[, 1]); P is diagonal and
 /// P₃₃ = P₂₂.
 fn uniaxial_closed_form(name: &str, d: usize, l: Lame, s: f64) -> (f64, f64, f64) {
-    let Lame { mu, lambda } = l;
+    let Lame { mu, lambda, .. } = l;
     match name {
         // ε₁₁ = s − 1, P = σ = 2με + λ tr(ε) I.
         "LinearElastic" => {
@@ -876,55 +876,26 @@ fn lame_new_rejects_bad_moduli() {
 #[test]
 fn stable_neo_hookean_rejects_parameters_without_a_positive_lambda_prime() {
     // λ' > 0 is needed in 2D and 3D: λ > −2μ/3 (2D, the stricter) and
-    // λ > −5μ/6 (3D). `Lame`'s fields are public, so such values can reach
-    // the constructor directly.
+    // λ > −5μ/6 (3D). `Lame` (non-exhaustive, built only by validating
+    // constructors) already rejects a negative bulk modulus λ + 2μ/3 < 0 and
+    // non-finite or non-positive μ; a zero bulk modulus passes `Lame::new`
+    // and must be rejected here.
+    let zero_bulk = Lame::new(1.0, -2.0 / 3.0).expect("λ + 2μ/3 = 0 is a Lamé pair");
     assert_eq!(
-        invalid_parameter(StableNeoHookean::new(Lame {
-            mu: 1.0,
-            lambda: -0.7
-        })),
+        invalid_parameter(StableNeoHookean::new(zero_bulk)),
         "lambda"
     );
-    assert_eq!(
-        invalid_parameter(StableNeoHookean::new(Lame {
-            mu: 1.0,
-            lambda: -1.0
-        })),
-        "lambda"
-    );
-    assert_eq!(
-        invalid_parameter(StableNeoHookean::new(Lame {
-            mu: 1.0,
-            lambda: f64::NAN
-        })),
-        "lambda"
-    );
-    assert_eq!(
-        invalid_parameter(StableNeoHookean::new(Lame {
-            mu: f64::NAN,
-            lambda: 1.0
-        })),
-        "mu"
-    );
-    assert_eq!(
-        invalid_parameter(StableNeoHookean::new(Lame {
-            mu: 0.0,
-            lambda: 1.0
-        })),
-        "mu"
-    );
-    assert_eq!(
-        invalid_parameter(StableNeoHookean::new(Lame {
-            mu: -1.0,
-            lambda: 3.0
-        })),
-        "mu"
-    );
-    assert!(StableNeoHookean::new(Lame {
-        mu: 1.0,
-        lambda: -0.6
-    })
-    .is_ok());
+    assert!(StableNeoHookean::new(Lame::new(1.0, -0.6).unwrap()).is_ok());
+    for (mu, lambda, name) in [
+        (1.0, -0.7, "lambda"),
+        (1.0, -1.0, "lambda"),
+        (1.0, f64::NAN, "lambda"),
+        (f64::NAN, 1.0, "mu"),
+        (0.0, 1.0, "mu"),
+        (-1.0, 3.0, "mu"),
+    ] {
+        assert_eq!(invalid_parameter(Lame::new(mu, lambda)), name);
+    }
 }
 
 #[test]

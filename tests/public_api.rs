@@ -93,10 +93,7 @@ fn every_builtin_compiles_against_the_public_prelude() {
     same_material("StVK", &stvk::StVK::new(l), &energies::StVK::new(l));
     // The mounted copy keeps its typed error.
     assert!(matches!(
-        stable_neo_hookean::StableNeoHookean::new(Lame {
-            mu: 1.0,
-            lambda: -1.0
-        }),
+        stable_neo_hookean::StableNeoHookean::new(Lame::new(1.0, -2.0 / 3.0).unwrap()),
         Err(Error::InvalidParameter { name: "lambda", .. })
     ));
 }
