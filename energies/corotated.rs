@@ -11,9 +11,21 @@ use crate::prelude::*;
 /// with δR from [`polar_rotation_derivative`]. The AD path differentiates
 /// through the Newton polar iteration ([`polar_rotation`]). The polar factor
 /// needs det F ≠ 0: at an exactly singular F, ψ = +∞ (zero derivatives).
-/// For det F < 0, R is the orthogonal polar factor (det R = −1).
-/// Reference: the seed lecture; Stomakhin et al., "Energetically consistent
-/// invertible elasticity" (SCA 2012); McAdams et al. (2011).
+///
+/// Inversion: for det F < 0, R is the orthogonal polar factor (det R = −1, a
+/// reflection) and S stays positive definite. ψ is then smooth on all of
+/// det F ≠ 0, but a mirrored element costs what the unmirrored one does (ψ
+/// of F = diag(−1, 1, 1) is 0): this model does not push inverted elements
+/// back. The "fixed" variant of Stomakhin et al. (rotation R = UVᵀ with
+/// det R = +1 and signed singular values) does resist inversion, at the price
+/// of a tangent that is singular where two signed singular values sum to 0;
+/// ergon does not ship it. For simulations that invert, use
+/// [`StableNeoHookean`](super::StableNeoHookean).
+///
+/// Reference: the seed lecture; McAdams et al., "Efficient elasticity for
+/// character skinning with contact and collisions" (SIGGRAPH 2011); for the
+/// inversion-resisting variant, Stomakhin et al., "Energetically consistent
+/// invertible elasticity" (SCA 2012).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Corotated {
     lame: Lame,
