@@ -46,6 +46,7 @@ use std::ops::{
 const NONE: u32 = u32::MAX;
 /// Local index of each pass's dummy node, the "argument" (with derivative 0)
 /// of operations with fewer than two arguments: it spares the sweeps a branch.
+/// Its gradient is 0 · e₀ (a one-variable gradient with coefficient 0).
 const DUMMY: u32 = 0;
 
 /// One recorded operation v = φ(a, b).
@@ -100,6 +101,8 @@ struct Tape {
     adj: Vec<f64>,
     flags: Vec<u8>,
     grads: Vec<f64>,
+    /// Scratch for `finish`: the nodes the forward sweep visits.
+    work: Vec<u32>,
 }
 
 /// The node's dense gradient is needed by the Hessian.
@@ -117,6 +120,7 @@ impl Tape {
             adj: Vec::new(),
             flags: Vec::new(),
             grads: Vec::new(),
+            work: Vec::new(),
         }
     }
 }
@@ -194,7 +198,7 @@ fn record(pa: u32, pb: u32, a: u32, b: u32, d: [f64; 5], curved: bool) -> (u32, 
         let [da, db, haa, hab, hbb] = d;
         // One-variable gradients stay so under functions of one argument and
         // combinations of two numbers in the same variable (the dummy has
-        // var = NONE and c = 0).
+        // c = 0).
         let (var, c) = if b == DUMMY || na.var == nb.var {
             (na.var, na.c * da + nb.c * db)
         } else {
@@ -244,7 +248,7 @@ impl TapeDual {
     }
 
     /// v = φ(self) with φ(self.re) = `re`, φ' = `d`, φ'' = `h`.
-    #[inline]
+    #[inline(always)]
     fn unary(&self, re: f64, d: f64, h: f64) -> Self {
         if self.is_const() {
             return Self::constant(re);
@@ -272,7 +276,7 @@ impl TapeDual {
     /// v = φ(a, b) with value `re`, gradient (da, db) and local Hessian
     /// [[haa, hab], [hab, hbb]].
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn binary(a: &Self, b: &Self, re: f64, da: f64, db: f64, haa: f64, hab: f64, hbb: f64) -> Self {
         match (a.is_const(), b.is_const()) {
             (true, true) => Self::constant(re),
@@ -304,9 +308,9 @@ pub(crate) struct Pass {
 
 /// The gradient of a node: a multiple of a unit vector, or stored densely.
 #[derive(Clone, Copy)]
-enum Grad<'a> {
+enum Grad<'a, const K: usize> {
     Unit(usize, f64),
-    Dense(&'a [f64]),
+    Dense(&'a [f64; K]),
 }
 
 impl Pass {
@@ -321,7 +325,7 @@ impl Pass {
                 std::mem::replace(&mut t.pass, id),
                 std::mem::replace(&mut t.base, base),
             );
-            t.nodes.push(Node::leaf(NONE, 0.0));
+            t.nodes.push(Node::leaf(0, 0.0));
             let vars = std::array::from_fn(|k| {
                 t.nodes.push(Node::leaf(k as u32, 1.0));
                 TapeDual {
@@ -389,6 +393,9 @@ fn finish_on<const K: usize>(
     t.flags.clear();
     t.flags.resize(m, 0);
     let flags = &mut t.flags[..];
+    // The flagged nodes, in reverse tape order.
+    let work = &mut t.work;
+    work.clear();
     for i in (1..m).rev() {
         let n = &nodes[i];
         let (a, b) = (n.a as usize, n.b as usize);
@@ -410,6 +417,7 @@ fn finish_on<const K: usize>(
         if f != 0 {
             flags[a] |= NEED;
             flags[b] |= NEED;
+            work.push(i as u32);
         }
     }
     // The variables are the local nodes 1..=K.
@@ -423,13 +431,11 @@ fn finish_on<const K: usize>(
         t.grads.resize(m * K, 0.0);
     }
     let grads = &mut t.grads[..m * K];
-    grads[..K].fill(0.0); // the dummy's
     let flags = &t.flags[..m];
-    for i in 1..m {
+    let h = h.as_mut_slice();
+    for &i in t.work.iter().rev() {
+        let i = i as usize;
         let f = flags[i];
-        if f == 0 {
-            continue;
-        }
         let n = &nodes[i];
         let (done, rest) = grads.split_at_mut(i * K);
         let grad = |j: u32| {
@@ -437,74 +443,98 @@ fn finish_on<const K: usize>(
             if nj.var != NONE {
                 Grad::Unit(nj.var as usize, nj.c)
             } else {
-                let j = j as usize * K;
-                Grad::Dense(&done[j..j + K])
+                Grad::Dense(dense_row::<K>(done, j as usize))
             }
         };
         let (ga, gb) = (grad(n.a), grad(n.b));
         if f & NEED != 0 {
-            let gi = &mut rest[..K];
-            gi.fill(0.0);
-            for (gx, d) in [(ga, n.da), (gb, n.db)] {
-                if d == 0.0 {
-                    continue;
+            let gi: &mut [f64; K] = (&mut rest[..K]).try_into().expect("K entries");
+            match (ga, gb) {
+                (Grad::Unit(k, c), Grad::Unit(l, e)) => {
+                    *gi = [0.0; K];
+                    gi[k] += n.da * c;
+                    gi[l] += n.db * e;
                 }
-                match gx {
-                    Grad::Unit(k, c) => gi[k] += d * c,
-                    Grad::Dense(gj) => {
-                        for (x, y) in gi.iter_mut().zip(gj) {
-                            *x += d * y;
-                        }
-                    }
+                (Grad::Dense(p), Grad::Unit(k, c)) => {
+                    *gi = p.map(|x| n.da * x);
+                    gi[k] += n.db * c;
+                }
+                (Grad::Unit(k, c), Grad::Dense(q)) => {
+                    *gi = q.map(|x| n.db * x);
+                    gi[k] += n.da * c;
+                }
+                (Grad::Dense(p), Grad::Dense(q)) => {
+                    *gi = std::array::from_fn(|k| n.da * p[k] + n.db * q[k]);
                 }
             }
         }
         if f & HESS != 0 {
             let w = adj[i];
             if n.haa != 0.0 {
-                add_sym_outer(h, ga, ga, 0.5 * w * n.haa);
+                add_square::<K>(h, ga, w * n.haa);
             }
             if n.hab != 0.0 {
-                add_sym_outer(h, ga, gb, w * n.hab);
+                add_outer::<K>(h, ga, gb, w * n.hab);
             }
             if n.hbb != 0.0 {
-                add_sym_outer(h, gb, gb, 0.5 * w * n.hbb);
+                add_square::<K>(h, gb, w * n.hbb);
             }
         }
     }
-    // Only the upper triangle (i ≤ j) was accumulated.
+    // Accumulated on the full square; mirrored from the lower triangle so
+    // that the result is exactly symmetric.
     for j in 0..K {
         for i in 0..j {
-            h[(j, i)] = h[(i, j)];
+            h[i * K + j] = h[j * K + i];
         }
     }
 }
 
-/// H += s (u vᵀ + v uᵀ) on the upper triangle (i ≤ j) of H.
+/// Row `j` of the dense gradients (K per node).
 #[inline(always)]
-fn add_sym_outer<const K: usize>(h: &mut SMatrix<f64, K, K>, u: Grad<'_>, v: Grad<'_>, s: f64) {
+fn dense_row<const K: usize>(grads: &[f64], j: usize) -> &[f64; K] {
+    grads[j * K..j * K + K].try_into().expect("K entries")
+}
+
+/// H += s u uᵀ (H column-major, K × K).
+#[inline(always)]
+fn add_square<const K: usize>(h: &mut [f64], u: Grad<'_, K>, s: f64) {
+    match u {
+        Grad::Unit(k, a) => h[k * K + k] += s * a * a,
+        Grad::Dense(p) => {
+            for (j, col) in h.chunks_exact_mut(K).enumerate() {
+                let sj = s * p[j];
+                for (hij, pi) in col.iter_mut().zip(p) {
+                    *hij += pi * sj;
+                }
+            }
+        }
+    }
+}
+
+/// H += s (u vᵀ + v uᵀ) (H column-major, K × K).
+#[inline(always)]
+fn add_outer<const K: usize>(h: &mut [f64], u: Grad<'_, K>, v: Grad<'_, K>, s: f64) {
     match (u, v) {
         (Grad::Unit(k, a), Grad::Unit(l, b)) => {
-            let (i, j) = (k.min(l), k.max(l));
-            h[(i, j)] += if i == j { 2.0 } else { 1.0 } * s * a * b;
+            let x = s * a * b;
+            h[k * K + l] += x;
+            h[l * K + k] += x;
         }
         (Grad::Unit(k, a), Grad::Dense(d)) | (Grad::Dense(d), Grad::Unit(k, a)) => {
+            // column k and row k
             let sa = s * a;
-            // column k above the diagonal, row k right of it, the diagonal
-            for j in 0..k {
-                h[(j, k)] += sa * d[j];
+            for (j, dj) in d.iter().enumerate() {
+                let x = sa * dj;
+                h[k * K + j] += x;
+                h[j * K + k] += x;
             }
-            for j in k + 1..K {
-                h[(k, j)] += sa * d[j];
-            }
-            h[(k, k)] += 2.0 * sa * d[k];
         }
         (Grad::Dense(p), Grad::Dense(q)) => {
-            for j in 0..K {
+            for (j, col) in h.chunks_exact_mut(K).enumerate() {
                 let (pj, qj) = (s * p[j], s * q[j]);
-                let col = &mut h.as_mut_slice()[K * j..K * j + j + 1];
-                for (i, hij) in col.iter_mut().enumerate() {
-                    *hij += p[i] * qj + q[i] * pj;
+                for ((hij, pi), qi) in col.iter_mut().zip(p).zip(q) {
+                    *hij += pi * qj + qi * pj;
                 }
             }
         }
