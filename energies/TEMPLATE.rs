@@ -6,9 +6,15 @@
 //!    `T: Real` and the dimension `D` (2 for plane-strain triangles, 3 for
 //!    tetrahedra). That is all that is required: P = ∂ψ/∂F and the tangent
 //!    ∂P/∂F then come from dual-number AD.
+//!    An isotropic model can instead implement [`IsotropicDensity`] with
+//!    ψ̂(I₁, I₂, J): AD then runs over three numbers and a closed-form chain
+//!    rule gives P, the tangent and its analytic PSD projection — close to
+//!    hand-coded speed with no hand-coded derivative.
 //! 3. Optionally override `first_piola` and `tangent` with closed forms for
 //!    speed, and test them against `ergon::ad::first_piola` and
-//!    `ergon::ad::tangent` (see `tests/materials.rs`).
+//!    `ergon::ad::tangent` (see `tests/materials.rs`). With a hand-coded
+//!    `tangent`, also override `psi_stress_tangent` (what elements call;
+//!    its default is one AD pass).
 //! 4. Register it: inside ergon, add `mod my_material;` and
 //!    `pub use my_material::MyMaterial;` to `energies/mod.rs`. In your own
 //!    crate, declare `mod prelude { pub use ergon::prelude::*; }` at the crate
@@ -88,12 +94,21 @@ impl EnergyDensity for MyMaterial {
     // `vec` order, `a[(i + D * j, k + D * l)] = ∂P_ij/∂F_kl`. The prelude has
     // building blocks: `vec_index`, `vec_outer` (vec A vec Bᵀ),
     // `det_hessian` (∂²J/∂F²), `tangent_from_directional` (assemble from
-    // δP(δF)) and `polar_rotation_derivative`. Left to AD here:
+    // δP(δF)) and `polar_rotation_derivative`. With it, bundle ψ, P and the
+    // tangent in `psi_stress_tangent` too (elements call that one; its
+    // default is one AD pass). Left to AD here:
     //
     // fn tangent<const D: usize, const DD: usize>(
     //     &self,
     //     f: &SMatrix<f64, D, D>,
     // ) -> SMatrix<f64, DD, DD> {
     //     ...
+    // }
+    //
+    // fn psi_stress_tangent<const D: usize, const DD: usize>(
+    //     &self,
+    //     f: &SMatrix<f64, D, D>,
+    // ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+    //     (self.psi(f), self.first_piola(f), self.tangent(f))
     // }
 }

@@ -17,6 +17,11 @@ use ergon::System;
 
 /// Compressible Mooney–Rivlin, ψ = C₁₀(Ī₁ − D) + C₀₁(Ī₂ − D(D−1)/2) + κ/2 (J − 1)²
 /// with Ī₁ = J^(−2/D) I₁ and Ī₂ = J^(−4/D) I₂, I₂ = ½(I₁² − tr C²) (ψ(I) = 0).
+///
+/// Isotropic, so it is written in the invariants (an [`IsotropicDensity`]):
+/// AD then differentiates three numbers instead of the D² entries of F, and
+/// the framework's closed-form chain rule does the rest. Any ψ(F) can be
+/// written as an [`EnergyDensity`] instead, at the cost of AD over F.
 #[derive(Clone, Copy)]
 struct MooneyRivlin {
     c10: f64,
@@ -24,17 +29,14 @@ struct MooneyRivlin {
     kappa: f64,
 }
 
-impl EnergyDensity for MooneyRivlin {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        let j = det(f);
+impl IsotropicDensity for MooneyRivlin {
+    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+        let (j, d) = (inv.j, inv.dim as f64);
         if j <= 0.0 {
             return T::from(f64::INFINITY);
         }
-        let c = f.transpose() * f;
-        let (i1, d) = (c.trace(), D as f64);
-        let i2 = (i1 * i1 - norm_squared(&c)) * 0.5;
-        (i1 * j.powf(-2.0 / d) - d) * self.c10
-            + (i2 * j.powf(-4.0 / d) - d * (d - 1.0) * 0.5) * self.c01
+        (inv.i1 * j.powf(-2.0 / d) - d) * self.c10
+            + (inv.i2 * j.powf(-4.0 / d) - d * (d - 1.0) * 0.5) * self.c01
             + (j - 1.0) * (j - 1.0) * (0.5 * self.kappa)
     }
 }

@@ -19,7 +19,8 @@
 //! - ∂I₁/∂F = 2F, ∂²I₁/∂F_ij∂F_kl = 2 δᵢₖδⱼₗ;
 //! - ∂I₂/∂F = 2(I₁F − FC), ∂²I₂/∂F_ij∂F_kl = 4 F_ij F_kl + 2 I₁ δᵢₖδⱼₗ
 //!   − 2 (δᵢₖ C_jl + F_il F_kj + B_ik δⱼₗ), B = FFᵀ;
-//! - ∂J/∂F = cof F, ∂²J/∂F² = [`det_hessian`].
+//! - ∂J/∂F = cof F, ∂²J/∂F_ij∂F_kl = Σ εᵢₖₘ εⱼₗₙ F_mn in 3D, εᵢₖεⱼₗ in 2D
+//!   ([`det_hessian`](crate::math::det_hessian)).
 //!
 //! Terms whose ψ̂ derivative is zero are skipped, so a model that ignores
 //! I₂ does not pay for it. The projected tangent uses the analytic
@@ -58,7 +59,7 @@
 //! ```
 
 use crate::density::EnergyDensity;
-use crate::math::{cofactor, det, det_hessian, AssertDim, AssertSquare};
+use crate::math::{cofactor, det, AssertDim, AssertSquare};
 use crate::projection::{project_isotropic, Projection, StretchHessian};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -142,10 +143,54 @@ fn invariant_derivatives<M: IsotropicDensity + ?Sized>(
     )
 }
 
-/// ∂I₁/∂F, ∂I₂/∂F and ∂J/∂F.
-fn invariant_gradients<const D: usize>(f: &SMatrix<f64, D, D>, i1: f64) -> [SMatrix<f64, D, D>; 3] {
-    let fc = f * (f.transpose() * f);
-    [f * 2.0, (f * i1 - fc) * 2.0, cofactor(f)]
+/// ∂I₁/∂F, ∂I₂/∂F and ∂J/∂F; ∂I₂/∂F = 2(I₁F − FFᵀF) only if `with_i2`
+/// (zero otherwise: ψ̂ does not depend on I₂).
+fn invariant_gradients<const D: usize>(
+    f: &SMatrix<f64, D, D>,
+    i1: f64,
+    with_i2: bool,
+) -> [SMatrix<f64, D, D>; 3] {
+    let g2 = if with_i2 {
+        (f * i1 - f * (f.transpose() * f)) * 2.0
+    } else {
+        SMatrix::zeros()
+    };
+    [f * 2.0, g2, cofactor(f)]
+}
+
+/// H += s ∂²J/∂F² on the lower triangle: in 3D ∂²J/∂F_ij∂F_kl =
+/// Σ εᵢₖₘ εⱼₗₙ F_mn (nonzero for i ≠ k and j ≠ l), in 2D εᵢₖ εⱼₗ.
+fn add_det_hessian<const D: usize, const DD: usize>(
+    h: &mut SMatrix<f64, DD, DD>,
+    f: &SMatrix<f64, D, D>,
+    s: f64,
+) {
+    if D == 2 {
+        // vec order (0,0), (1,0), (0,1), (1,1): J = F₀₀F₁₁ − F₁₀F₀₁.
+        h[(3, 0)] += s;
+        h[(2, 1)] -= s;
+        return;
+    }
+    // ε(i, k, m) for distinct i, k (m = 3 − i − k): +1 for cyclic order.
+    let eps = |i: usize, k: usize| if (k + 3 - i) % 3 == 1 { 1.0 } else { -1.0 };
+    for l in 0..3 {
+        for k in 0..3 {
+            let col = k + 3 * l;
+            for j in 0..3 {
+                if j == l {
+                    continue;
+                }
+                for i in 0..3 {
+                    let row = i + 3 * j;
+                    if i == k || row < col {
+                        continue;
+                    }
+                    let v = eps(i, k) * eps(j, l) * f[(3 - i - k, 3 - j - l)];
+                    h[(row, col)] += s * v;
+                }
+            }
+        }
+    }
 }
 
 /// H += s vec(U) vec(V)ᵀ + s vec(V) vec(U)ᵀ on the lower triangle (r ≥ c);
@@ -220,7 +265,7 @@ impl<M: IsotropicDensity> EnergyDensity for M {
             },
             &Vector3::new(inv.i1, inv.i2, inv.j),
         );
-        stress(f, inv.i1, &d)
+        combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d)
     }
 
     fn tangent<const D: usize, const DD: usize>(
@@ -239,7 +284,8 @@ impl<M: IsotropicDensity> EnergyDensity for M {
         let () = AssertSquare::<D, DD>::OK;
         let inv = Invariants::of(f);
         let (psi, d, dd) = invariant_derivatives(self, &inv);
-        let g = invariant_gradients(f, inv.i1);
+        let uses_i2 = d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0);
+        let g = invariant_gradients(f, inv.i1, uses_i2);
         let p = combine(&g, &d);
         let mut a = SMatrix::<f64, DD, DD>::zeros();
         // Σₐ ψ̂ₐ ∂²Iₐ/∂F²
@@ -252,12 +298,7 @@ impl<M: IsotropicDensity> EnergyDensity for M {
             add_i2_hessian(&mut a, f, inv.i1, d[1]);
         }
         if d[2] != 0.0 {
-            let hj: SMatrix<f64, DD, DD> = det_hessian(f);
-            for c in 0..DD {
-                for r in c..DD {
-                    a[(r, c)] += d[2] * hj[(r, c)];
-                }
-            }
+            add_det_hessian(&mut a, f, d[2]);
         }
         // Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ) vec(∂I_b)ᵀ
         for x in 0..3 {
@@ -285,11 +326,6 @@ impl<M: IsotropicDensity> EnergyDensity for M {
     ) -> SMatrix<f64, DD, DD> {
         project_isotropic(self, f, projection, true, |s| stretch_hessian(self, s))
     }
-}
-
-/// P = Σₐ ψ̂ₐ ∂Iₐ/∂F from the derivatives `d` of ψ̂.
-fn stress<const D: usize>(f: &SMatrix<f64, D, D>, i1: f64, d: &Vector3<f64>) -> SMatrix<f64, D, D> {
-    combine(&invariant_gradients(f, i1), d)
 }
 
 /// Σₐ dₐ gₐ, skipping zero coefficients.

@@ -105,3 +105,8 @@ pub mod prelude {
     pub use crate::tri3::Tri3;
     pub use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
 }
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
