@@ -20,15 +20,18 @@
 //!   via the hidden `ergon::ad::strategies`);
 //! - `ergon_ad`: `ergon::ad::psi_stress_tangent`, the tape
 //!   (`src/ad/tape.rs`);
+//! - `invariant_space` (Neo-Hookean, StVK): the same ψ written as an
+//!   `IsotropicDensity`, AD over (I₁, I₂, J) and the closed-form chain rule;
 //! - `hand_coded`: the material's closed forms (ψ, `first_piola`, `tangent`).
 //!
 //! `Tet4` energy + gradient + Hessian: `hand_coded` (`Tet4<M>`),
-//! `ad_single_pass` (`Tet4<AdOnly<M>>`), `ad_trait_defaults` (a material
-//! that implements only ψ), `ad_over_12_coordinates` (AD of the stencil
-//! energy). Stencils: a spring (N = 2) and a dihedral hinge (N = 4).
+//! `ad_trait_defaults` (a material that implements only ψ: one tape pass),
+//! `ad_invariants` (Neo-Hookean, StVK in invariants),
+//! `ad_over_12_coordinates` (AD of the stencil energy). Stencils: a spring
+//! (N = 2) and a dihedral hinge (N = 4).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use ergon::ad::{self, AdOnly};
+use ergon::ad;
 use ergon::energies::{Corotated, NeoHookean, StVK};
 use ergon::prelude::*;
 use nalgebra::Const;
@@ -213,9 +216,59 @@ fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.35).unwrap()
 }
 
+/// Neo-Hookean (as `NeoHookean`) written in invariants.
+struct NeoHookeanInv(Lame);
+
+impl IsotropicDensity for NeoHookeanInv {
+    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+        let Lame { mu, lambda, .. } = self.0;
+        if inv.j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let ln_j = inv.j.ln();
+        (inv.i1 - inv.dim as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda)
+    }
+}
+
+/// StVK (as `StVK`) in invariants: tr E = (I₁ − D)/2,
+/// E:E = ¼(I₁² − 2I₂ − 2I₁ + D).
+struct StVKInv(Lame);
+
+impl IsotropicDensity for StVKInv {
+    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+        let Lame { mu, lambda, .. } = self.0;
+        let d = inv.dim as f64;
+        let tr_e = (inv.i1 - d) * 0.5;
+        let e_e = (inv.i1 * inv.i1 - inv.i2 * 2.0 - inv.i1 * 2.0 + d) * 0.25;
+        e_e * mu + tr_e * tr_e * (0.5 * lambda)
+    }
+}
+
+/// (g) The same ψ in invariant space, next to the strategies of `label`.
+fn bench_invariants<M: EnergyDensity, I: EnergyDensity>(
+    c: &mut Criterion,
+    label: &str,
+    m: M,
+    inv: I,
+) {
+    let f = sample_f();
+    check(
+        "invariant_space",
+        &inv.psi_stress_tangent::<3, 9>(&f),
+        &num_dual_hessian(&m, &f),
+    );
+    let mut g = c.benchmark_group(format!("psi_stress_tangent/{label}"));
+    g.bench_function("invariant_space", |b| {
+        b.iter(|| black_box(&inv).psi_stress_tangent::<3, 9>(black_box(&f)))
+    });
+    g.finish();
+}
+
 fn materials(c: &mut Criterion) {
     bench_material(c, "NeoHookean", NeoHookean::new(lame()));
+    bench_invariants(c, "NeoHookean", NeoHookean::new(lame()), NeoHookeanInv(lame()));
     bench_material(c, "StVK", StVK::new(lame()));
+    bench_invariants(c, "StVK", StVK::new(lame()), StVKInv(lame()));
     bench_material(c, "Corotated", Corotated::new(lame()));
 }
 
@@ -259,11 +312,9 @@ fn tet_material<M: EnergyDensity + Clone>(c: &mut Criterion, label: &str, m: M) 
     let rest = rest_tet();
     let x = deformed(&rest);
     let hand = Tet4::new(&rest, m.clone()).unwrap();
-    let ad_only = Tet4::new(&rest, AdOnly(m.clone())).unwrap();
     let psi_only = Tet4::new(&rest, PsiOnly(m)).unwrap();
     let r = hand.energy_gradient_hessian(&x);
     for got in [
-        ad_only.energy_gradient_hessian(&x),
         psi_only.energy_gradient_hessian(&x),
         ad::stencil_energy_gradient_hessian(&hand, &x),
     ] {
@@ -272,9 +323,6 @@ fn tet_material<M: EnergyDensity + Clone>(c: &mut Criterion, label: &str, m: M) 
     let mut g = c.benchmark_group(format!("tet4_energy_gradient_hessian/{label}"));
     g.bench_function("hand_coded", |b| {
         b.iter(|| black_box(&hand).energy_gradient_hessian(black_box(&x)))
-    });
-    g.bench_function("ad_single_pass", |b| {
-        b.iter(|| black_box(&ad_only).energy_gradient_hessian(black_box(&x)))
     });
     g.bench_function("ad_trait_defaults", |b| {
         b.iter(|| black_box(&psi_only).energy_gradient_hessian(black_box(&x)))
@@ -285,9 +333,32 @@ fn tet_material<M: EnergyDensity + Clone>(c: &mut Criterion, label: &str, m: M) 
     g.finish();
 }
 
+/// The same ψ written in invariants ([`IsotropicDensity`]) against the
+/// hand-coded kernel `hand`.
+fn tet_invariants<M: EnergyDensity, I: EnergyDensity>(
+    c: &mut Criterion,
+    label: &str,
+    hand: M,
+    invariants: I,
+) {
+    let rest = rest_tet();
+    let x = deformed(&rest);
+    let hand = Tet4::new(&rest, hand).unwrap();
+    let inv = Tet4::new(&rest, invariants).unwrap();
+    let (r, got) = (hand.energy_gradient_hessian(&x), inv.energy_gradient_hessian(&x));
+    assert!(rel_err(&got.2, &r.2) < 1e-12 && rel_err(&got.1, &r.1) < 1e-12);
+    let mut g = c.benchmark_group(format!("tet4_energy_gradient_hessian/{label}"));
+    g.bench_function("ad_invariants", |b| {
+        b.iter(|| black_box(&inv).energy_gradient_hessian(black_box(&x)))
+    });
+    g.finish();
+}
+
 fn tets(c: &mut Criterion) {
     tet_material(c, "NeoHookean", NeoHookean::new(lame()));
+    tet_invariants(c, "NeoHookean", NeoHookean::new(lame()), NeoHookeanInv(lame()));
     tet_material(c, "StVK", StVK::new(lame()));
+    tet_invariants(c, "StVK", StVK::new(lame()), StVKInv(lame()));
     tet_material(c, "Corotated", Corotated::new(lame()));
 }
 
