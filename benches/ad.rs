@@ -266,7 +266,12 @@ fn bench_invariants<M: EnergyDensity, I: EnergyDensity>(
 
 fn materials(c: &mut Criterion) {
     bench_material(c, "NeoHookean", NeoHookean::new(lame()));
-    bench_invariants(c, "NeoHookean", NeoHookean::new(lame()), NeoHookeanInv(lame()));
+    bench_invariants(
+        c,
+        "NeoHookean",
+        NeoHookean::new(lame()),
+        NeoHookeanInv(lame()),
+    );
     bench_material(c, "StVK", StVK::new(lame()));
     bench_invariants(c, "StVK", StVK::new(lame()), StVKInv(lame()));
     bench_material(c, "Corotated", Corotated::new(lame()));
@@ -345,7 +350,10 @@ fn tet_invariants<M: EnergyDensity, I: EnergyDensity>(
     let x = deformed(&rest);
     let hand = Tet4::new(&rest, hand).unwrap();
     let inv = Tet4::new(&rest, invariants).unwrap();
-    let (r, got) = (hand.energy_gradient_hessian(&x), inv.energy_gradient_hessian(&x));
+    let (r, got) = (
+        hand.energy_gradient_hessian(&x),
+        inv.energy_gradient_hessian(&x),
+    );
     assert!(rel_err(&got.2, &r.2) < 1e-12 && rel_err(&got.1, &r.1) < 1e-12);
     let mut g = c.benchmark_group(format!("tet4_energy_gradient_hessian/{label}"));
     g.bench_function("ad_invariants", |b| {
@@ -356,7 +364,12 @@ fn tet_invariants<M: EnergyDensity, I: EnergyDensity>(
 
 fn tets(c: &mut Criterion) {
     tet_material(c, "NeoHookean", NeoHookean::new(lame()));
-    tet_invariants(c, "NeoHookean", NeoHookean::new(lame()), NeoHookeanInv(lame()));
+    tet_invariants(
+        c,
+        "NeoHookean",
+        NeoHookean::new(lame()),
+        NeoHookeanInv(lame()),
+    );
     tet_material(c, "StVK", StVK::new(lame()));
     tet_invariants(c, "StVK", StVK::new(lame()), StVKInv(lame()));
     tet_material(c, "Corotated", Corotated::new(lame()));

@@ -22,41 +22,43 @@
 //! # Measurements
 //!
 //! `cargo bench --bench ad` (criterion, release; medians from
-//! `target/criterion/*/new/estimates.json`). The machine is a shared 2-core
-//! Xeon with load average 3–7 from other jobs, so absolute times are
-//! inflated and noisy (±15 % between runs); only same-run ratios mean
-//! something. ψ, P and ∂P/∂F at one 3D F:
+//! `target/criterion/*/new/estimates.json`), one run on the 2-core
+//! development VM at load average ≈ 1; only same-run ratios mean
+//! something. ψ, P and ∂P/∂F at one 3D F, µs:
 //!
 //! | strategy | NeoHookean | StVK | Corotated |
 //! |---|---|---|---|
-//! | `num_dual::hessian`, `Dual2SVec64<9>` (previous implementation) | 6.29 µs | 21.4 µs | 133 µs |
-//! | 6 passes `HyperDualSVec64<3, 3>`, one per pair of columns of F | 4.14 µs | 13.9 µs | 77.6 µs |
-//! | 45 passes `HyperDual64`, one per unique Hessian entry | 2.44 µs | 6.95 µs | 38.9 µs |
-//! | 3 passes `DualVec<DualSVec64<9>, 3>` (forward over forward) | 5.85 µs | 21.4 µs | 145 µs |
-//! | 1 pass dense `SymDual2` (value + 9 + 45 packed; [`strategies`]) | 1.37 µs | 5.16 µs | 28.4 µs |
-//! | **tape (this module)** | **1.16 µs** | **2.48 µs** | **22.2 µs** |
-//! | hand-coded closed form | 0.138 µs | 0.143 µs | 1.14 µs |
+//! | `num_dual::hessian`, `Dual2SVec64<9>` (the first implementation) | 4.23 | 8.16 | 87.4 |
+//! | 6 passes `HyperDualSVec64<3, 3>`, one per pair of columns of F | 2.49 | 4.14 | 51.0 |
+//! | 45 passes `HyperDual64`, one per unique Hessian entry | 2.44 | 4.24 | 26.3 |
+//! | 3 passes `DualVec<DualSVec64<9>, 3>` (forward over forward) | 3.64 | 8.97 | 104 |
+//! | 1 pass dense `SymDual2` (value + 9 + 45 packed; [`strategies`]) | 0.948 | 2.96 | 19.7 |
+//! | **tape (this module)** | **0.709** | **1.47** | **15.6** |
+//! | invariant space ([`crate::IsotropicDensity`], AD over I₁, I₂, J) | 0.106 | 0.178 | – |
+//! | hand-coded closed form | 0.067 | 0.090 | 0.456 |
 //!
 //! The dense symmetric dual does the least arithmetic per value, but each
 //! intermediate is 448 bytes and the copies generic user code makes
 //! (nalgebra products, folds) dominate it. The tape's values are 16 bytes
 //! and linear operations cost only bookkeeping, but that bookkeeping
-//! remains: in experiments not kept in the tree (valgrind instruction
-//! counts), NeoHookean took ≈ 12.5 k instructions for 45 tape nodes against
-//! ≈ 1.3 k for the closed form; runtime-dispatched AVX2 kernels for the
-//! dense dual gained ≈ 13 % and were dropped.
+//! remains: valgrind (`callgrind`) counts ≈ 11.3 k instructions for
+//! Neo-Hookean's ψ, P and ∂P/∂F (≈ 4.4 k recording 38 operations, ≈ 6.6 k
+//! in the sweeps) against ≈ 1 k for the closed form. Tried and dropped:
+//! runtime-dispatched AVX2 kernels for the dense dual (≈ 13 % faster);
+//! forward-over-reverse sweeps (the gradient of every adjoint, K per node:
+//! 17.3 k instructions, branch-free but 50 % more work). Isotropic models
+//! written in invariants avoid the cost altogether: AD runs over three
+//! numbers and the chain rule to F is closed form.
 //!
-//! `Tet4` energy, gradient and Hessian, same run: NeoHookean hand-coded
-//! 0.417 µs; AD through [`AdOnly`] (one pass) 1.33 µs (3.2×; 2.5–4.4× over
-//! five runs); AD through the `EnergyDensity` defaults (a ψ-only material)
-//! 1.58 µs; AD over the 12 coordinates 3.24 µs. StVK 0.383 µs vs 1.94 µs
-//! (5.1×; defaults 5.72 µs); Corotated 1.39 µs vs 22.7 µs (16×).
-//! Stencils (`stencil_energy_gradient_hessian` vs `num_dual::hessian`): a
-//! spring (K = 6) 0.323 µs vs 0.490 µs; a dihedral hinge (K = 12) 2.63 µs
-//! vs 13.2 µs. First derivatives: `first_piola` (3 passes of
-//! `DualVec<3>`) 0.179 µs vs one pass of `DualSVec64<9>` 0.322 µs vs
-//! hand-coded 0.020 µs (the tape in reverse mode took 2.5× the instructions
-//! of the former in an experiment not kept in the tree).
+//! `Tet4` energy, gradient and Hessian, same run, µs: NeoHookean hand-coded
+//! 0.238, invariant space 0.271 (1.14×), tape through the `EnergyDensity`
+//! defaults (a ψ-only material) 0.869 (3.65×), AD over the 12 coordinates
+//! 2.36; StVK 0.258, 0.329 (1.27×), 1.65 (6.4×); Corotated 0.615, tape
+//! 16.1 (26×). Stencils (`stencil_energy_gradient_hessian` vs
+//! `num_dual::hessian`): a spring (K = 6) 0.315 µs vs 0.480 µs; a dihedral
+//! hinge (K = 12) 2.70 µs vs 13.3 µs. First derivatives: `first_piola` (3
+//! passes of `DualVec<3>`) 0.121 µs vs one pass of `DualSVec64<9>`
+//! 0.239 µs vs hand-coded 0.013 µs.
 
 use crate::density::EnergyDensity;
 use crate::math::{AssertDim, AssertSquare};
@@ -162,9 +164,9 @@ pub fn stencil_energy_gradient_hessian<
 /// `M` overrides: `AdOnly(m).tangent(f) == ad::tangent(&m, f)`.
 ///
 /// Use it to compare a hand-coded kernel with AD inside an element
-/// (`Tet4<AdOnly<M>>` against `Tet4<M>`), or to switch a kernel off.
-/// Unlike a material that implements only ψ, it also computes ψ, P and
-/// ∂P/∂F in one AD pass in [`EnergyDensity::psi_stress_tangent`].
+/// (`Tet4<AdOnly<M>>` against `Tet4<M>`), or to switch a kernel off. For
+/// an [`crate::IsotropicDensity`] it bypasses the invariant-space chain rule
+/// too: AD over the entries of F, through ψ(F) = ψ̂(I₁(F), I₂(F), J(F)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdOnly<M>(pub M);
 
