@@ -13,6 +13,7 @@
 //! | [`NeoHookean`] | μ/2(I₁ − ln I₃ − D) + λ/8 ln² I₃ | +∞ for J ≤ 0 |
 //! | [`StableNeoHookean`] | μ'/2(I₁ − D) + λ'/2(J − α)² − μ'/2 ln(I₁ + 1) | finite under inversion |
 //! | [`Arap`] | μ‖F − R‖² | shape only |
+//! | [`MooneyRivlin`] | C₁₀(Ī₁ − 3) + C₀₁(Ī₂ − 3) + κ/2 (J − 1)² | written in invariants ([`IsotropicDensity`](crate::IsotropicDensity)): no hand-coded kernel |
 //!
 //! Discrete stencils ([`Stencil`](crate::Stencil)s over a few vertices, all
 //! with hand-coded gradients and Hessians; `k` is `with_stiffness`, default 1):
@@ -35,6 +36,7 @@ mod dihedral_bending;
 mod distance;
 mod half_space_barrier;
 mod linear_elastic;
+mod mooney_rivlin;
 mod neo_hookean;
 mod spring;
 mod stable_neo_hookean;
@@ -49,6 +51,7 @@ pub use dihedral_bending::DihedralBending;
 pub use distance::Distance;
 pub use half_space_barrier::HalfSpaceBarrier;
 pub use linear_elastic::LinearElastic;
+pub use mooney_rivlin::MooneyRivlin;
 pub use neo_hookean::NeoHookean;
 pub use spring::Spring;
 pub use stable_neo_hookean::StableNeoHookean;

@@ -3,7 +3,8 @@
 //! built-ins with the same ψ, in 2D and 3D (proptest over
 //! F = U diag(σ) Vᵀ, det F ∈ [0.2, 5]); the invariants against their
 //! definitions; inadmissible states; the analytic projection against the
-//! numeric one.
+//! numeric one; the built-in `MooneyRivlin` (formula, plane strain, rest
+//! tangent, typed errors).
 
 use ergon::ad;
 use ergon::energies::{NeoHookean, StVK};
@@ -49,9 +50,9 @@ impl IsotropicDensity for StVKInv {
 /// Compressible Mooney–Rivlin with every invariant coupled:
 /// c₁(Ī₁ − 3) + c₂(Ī₂ − 3) + κ/2 (J − 1)², Ī₁ = J^(−2/3) I₁,
 /// Ī₂ = J^(−4/3) I₂ (3D), plus a cross term ε (I₁ − 3)(J − 1).
-struct MooneyRivlin;
+struct CoupledMooneyRivlin;
 
-impl IsotropicDensity for MooneyRivlin {
+impl IsotropicDensity for CoupledMooneyRivlin {
     fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
         if inv.j <= 0.0 {
             return T::from(f64::INFINITY);
@@ -125,8 +126,8 @@ proptest! {
     }
 
     #[test]
-    fn mooney_rivlin_matches_ad_over_f(f in deformation3()) {
-        let m = MooneyRivlin;
+    fn coupled_mooney_rivlin_matches_ad_over_f(f in deformation3()) {
+        let m = CoupledMooneyRivlin;
         agree::<_, 3, 9>(&m, &f, ad::psi_stress_tangent(&m, &f))?;
     }
 
@@ -150,7 +151,7 @@ proptest! {
     fn analytic_projection_matches_the_numeric_one(f in deformation3(), squash in 0.3..1.0f64) {
         // Squashing one direction makes Neo-Hookean's tangent indefinite.
         let f = f * Matrix3::from_diagonal(&Vector3::new(squash, 1.0, 1.0));
-        for m in [&NeoHookeanInv(lame()) as &dyn Fn3, &MooneyRivlin, &StVKInv(lame())] {
+        for m in [&NeoHookeanInv(lame()) as &dyn Fn3, &CoupledMooneyRivlin, &StVKInv(lame())] {
             let analytic = m.projected(&f);
             let tangent = m.tangent9(&f);
             let numeric = project_symmetric(&tangent, Projection::Clamp(0.0));
@@ -216,7 +217,7 @@ fn the_rest_state_is_stress_free_with_the_linear_elastic_tangent() {
 #[test]
 fn the_checker_passes_an_invariant_energy() {
     let f = Matrix3::new(1.1, 0.1, 0.05, -0.05, 0.95, 0.1, 0.02, 0.03, 1.05);
-    let report = ergon::check::density(&MooneyRivlin, &f);
+    let report = ergon::check::density(&CoupledMooneyRivlin, &f);
     assert!(report.passed(), "{report}");
 }
 
@@ -236,4 +237,98 @@ fn elements_use_the_invariant_path() {
     assert!((e - e_h).abs() <= 1e-12 * e_h.abs());
     assert!((g - g_h).norm() <= 1e-11 * g_h.norm());
     assert!((h - h_h).norm() <= 1e-11 * h_h.norm());
+}
+
+// ---------------------------------------------------------------------------
+// The built-in MooneyRivlin (energies/mooney_rivlin.rs)
+// ---------------------------------------------------------------------------
+
+use ergon::energies::MooneyRivlin;
+
+fn mooney_rivlin() -> ergon::energies::MooneyRivlin {
+    MooneyRivlin::from_lame(lame(), 0.3).expect("valid")
+}
+
+/// ψ from its formula with nalgebra's own determinant, in 3D.
+fn mooney_rivlin_reference(f: &Matrix3<f64>) -> f64 {
+    let Lame { mu, lambda, .. } = lame();
+    let (c10, c01, kappa) = (0.5 * mu * 0.7, 0.5 * mu * 0.3, lambda + 2.0 * mu / 3.0);
+    let c = f.transpose() * f;
+    let (i1, j) = (c.trace(), f.determinant());
+    let i2 = 0.5 * (i1 * i1 - (c * c).trace());
+    c10 * (j.powf(-2.0 / 3.0) * i1 - 3.0)
+        + c01 * (j.powf(-4.0 / 3.0) * i2 - 3.0)
+        + 0.5 * kappa * (j - 1.0).powi(2)
+}
+
+proptest! {
+    #[test]
+    fn builtin_mooney_rivlin_matches_ad_over_f(f in deformation3(), g in deformation2()) {
+        let m = mooney_rivlin();
+        agree::<_, 3, 9>(&m, &f, ad::psi_stress_tangent(&m, &f))?;
+        agree::<_, 2, 4>(&m, &g, ad::psi_stress_tangent(&m, &g))?;
+    }
+
+    /// The formula in 3D, and in 2D the plane-strain restriction: ψ(F) of
+    /// the 3D model at diag(F, 1).
+    #[test]
+    fn builtin_mooney_rivlin_matches_its_formula(f in deformation3(), g in deformation2()) {
+        // Relative to the moduli: ψ is a sum of terms of that size that
+        // nearly cancel close to rest.
+        let (m, scale) = (mooney_rivlin(), lame().mu);
+        close(&[m.psi(&f)], &[mooney_rivlin_reference(&f)], 1e-12, scale)?;
+        let mut g3 = Matrix3::identity();
+        g3.fixed_view_mut::<2, 2>(0, 0).copy_from(&g);
+        close(&[m.psi(&g)], &[mooney_rivlin_reference(&g3)], 1e-12, scale)?;
+        let r = deformation::rotation3_about(Vector3::new(0.2, -1.0, 0.4), 1.3);
+        close(&[m.psi(&(r * f))], &[m.psi(&f)], 1e-12, scale)?;
+    }
+}
+
+#[test]
+fn builtin_mooney_rivlin_linearizes_to_its_lame_parameters() {
+    let Lame { mu, lambda, .. } = lame();
+    let m = mooney_rivlin();
+    let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&Matrix3::identity());
+    assert!(psi.abs() < 1e-12 * mu, "ψ(I) = {psi}");
+    assert!(p.norm() < 1e-12 * mu, "{p}");
+    let expected = SMatrix::<f64, 9, 9>::from_fn(|r, c| {
+        let (i, j, k, l) = (r % 3, r / 3, c % 3, c / 3);
+        let d = |a: usize, b: usize| f64::from(u8::from(a == b));
+        lambda * d(i, j) * d(k, l) + mu * (d(i, k) * d(j, l) + d(i, l) * d(j, k))
+    });
+    assert!((a - expected).norm() < 1e-10 * expected.norm(), "{a}");
+    let (_, p2, _) = m.psi_stress_tangent::<2, 4>(&Matrix2::identity());
+    assert!(p2.norm() < 1e-12 * mu, "{p2}");
+}
+
+#[test]
+fn builtin_mooney_rivlin_is_infinite_when_inverted() {
+    let m = mooney_rivlin();
+    let f = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
+    let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&f);
+    assert_eq!(psi, f64::INFINITY);
+    assert_eq!((p, a), (Matrix3::zeros(), SMatrix::zeros()));
+}
+
+#[test]
+fn builtin_mooney_rivlin_rejects_bad_parameters() {
+    let name = |r: Result<MooneyRivlin>| match r {
+        Err(Error::InvalidParameter { name, .. }) => name,
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    };
+    assert_eq!(name(MooneyRivlin::new(f64::NAN, 1.0, 1.0)), "c10");
+    assert_eq!(name(MooneyRivlin::new(1.0, f64::INFINITY, 1.0)), "c01");
+    assert_eq!(name(MooneyRivlin::new(1.0, -1.0, 1.0)), "c10");
+    assert_eq!(name(MooneyRivlin::new(1.0, 0.0, 0.0)), "kappa");
+    assert_eq!(name(MooneyRivlin::new(1.0, 0.0, f64::NAN)), "kappa");
+    assert_eq!(name(MooneyRivlin::from_lame(lame(), 1.5)), "c01_share");
+    assert_eq!(name(MooneyRivlin::from_lame(lame(), f64::NAN)), "c01_share");
+    // λ + 2μ/3 = 0: a valid Lamé pair without bulk stiffness.
+    let zero_bulk = Lame::new(1.0, -2.0 / 3.0).unwrap();
+    assert_eq!(name(MooneyRivlin::from_lame(zero_bulk, 0.0)), "kappa");
+    assert!(
+        MooneyRivlin::new(1.0, -0.5, 1.0).is_ok(),
+        "negative C₀₁ is allowed"
+    );
 }

@@ -19,6 +19,8 @@ mod arap;
 mod corotated;
 #[path = "../energies/linear_elastic.rs"]
 mod linear_elastic;
+#[path = "../energies/mooney_rivlin.rs"]
+mod mooney_rivlin;
 #[path = "../energies/neo_hookean.rs"]
 mod neo_hookean;
 #[path = "../energies/stable_neo_hookean.rs"]
@@ -91,6 +93,11 @@ fn every_builtin_compiles_against_the_public_prelude() {
         &energies::StableNeoHookean::new(l).unwrap(),
     );
     same_material("StVK", &stvk::StVK::new(l), &energies::StVK::new(l));
+    same_material(
+        "MooneyRivlin",
+        &mooney_rivlin::MooneyRivlin::from_lame(l, 0.3).unwrap(),
+        &energies::MooneyRivlin::from_lame(l, 0.3).unwrap(),
+    );
     // The mounted copy keeps its typed error.
     assert!(matches!(
         stable_neo_hookean::StableNeoHookean::new(Lame::new(1.0, -2.0 / 3.0).unwrap()),
