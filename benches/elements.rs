@@ -112,6 +112,11 @@ fn materials(c: &mut Criterion) {
     );
     bench_material(c, "LinearElastic", &LinearElastic::new(l));
     bench_material(c, "Arap", &Arap::new(l));
+    bench_material(
+        c,
+        "MooneyRivlin",
+        &MooneyRivlin::from_lame(l, 0.3).expect("valid"),
+    );
 }
 
 fn tet4(c: &mut Criterion) {

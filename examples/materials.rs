@@ -25,5 +25,6 @@ fn main() -> Result<()> {
     report("NeoHookean", &NeoHookean::new(lame), &f);
     report("StableNeoHookean", &StableNeoHookean::new(lame)?, &f);
     report("Arap", &Arap::new(lame), &f);
+    report("MooneyRivlin", &MooneyRivlin::from_lame(lame, 0.3)?, &f);
     Ok(())
 }
