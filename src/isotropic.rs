@@ -118,6 +118,11 @@ impl<T: Real> Invariants<T> {
 ///
 /// Return +∞ where the model is undefined (J ≤ 0 for a model with ln J):
 /// P and the tangent are then zero, as for every [`EnergyDensity`].
+///
+/// The [`EnergyDensity`] impl is a blanket one, so a type implements one
+/// trait or the other: a material that wants hand-coded kernels implements
+/// [`EnergyDensity`] directly. (For the same reason ergon cannot offer
+/// `impl EnergyDensity for &M`; wrap a reference in a newtype.)
 pub trait IsotropicDensity: Send + Sync {
     /// ψ̂(I₁, I₂, J), energy per unit rest volume (or area in 2D).
     fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T;

@@ -35,8 +35,8 @@
 //! |---|---|---|
 //! | discretize the real world | vertices, tets, triangles; generators and file I/O (Gmsh, TetGen, OBJ, VTU) | [`mesh`] |
 //! | measure deformation | F = Ds Dm⁻¹, edge lengths, areas, dihedral angles | [`Tet4`], [`Tri3`], [`math`], [`energies`] |
-//! | turn it into an energy | ψ(F) ([`EnergyDensity`]) or a discrete energy over a few vertices ([`Stencil`]); the built-ins | [`density`], [`stencil`], [`energies`] |
-//! | forces and Hessians | dual-number AD by default, hand-coded kernels for built-ins, verified by [`check`] | [`ad`], [`check`] |
+//! | turn it into an energy | ψ(F) ([`EnergyDensity`]), an isotropic ψ̂(I₁, I₂, J) ([`IsotropicDensity`]) or a discrete energy over a few vertices ([`Stencil`]); the built-ins | [`density`], [`isotropic`], [`stencil`], [`energies`] |
+//! | forces and Hessians | dual-number AD by default (over F, or over three invariants and a closed-form chain rule), hand-coded kernels for built-ins, verified by [`check`] | [`ad`], [`isotropic`], [`check`] |
 //! | assemble | sparse, parallel, pattern built once, PSD projection | [`system`], [`term`], [`assembly`], [`projection`] |
 //! | integrate in time | variational implicit Euler (Newton + line search + sparse Cholesky/PCG), quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD | [`implicit_euler`], [`quasi_static`], [`newton`], [`linear_solver`], [`explicit`], [`linearized_implicit_euler`], [`xpbd`], [`constraint`] |
 //! | look at it | ParaView/Blender frames, PNG snapshots | [`mesh`], [`render`] |
