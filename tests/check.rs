@@ -2,7 +2,9 @@
 //! that names the wrong entry, and bad energies are reported, not panicked on.
 
 use ergon::check::{self, Options, Report, Status};
-use ergon::energies::{Arap, Corotated, LinearElastic, NeoHookean, StVK, StableNeoHookean};
+use ergon::energies::{
+    Arap, Corotated, LinearElastic, MooneyRivlin, NeoHookean, StVK, StableNeoHookean,
+};
 use ergon::prelude::*;
 use ergon::stencil::flatten;
 
@@ -94,6 +96,7 @@ fn every_builtin_material_passes_in_2d_3d_tet4_and_tri3() {
     check_material(&NeoHookean::new(lame()));
     check_material(&StableNeoHookean::new(lame()).unwrap());
     check_material(&Arap::new(lame()));
+    check_material(&MooneyRivlin::from_lame(lame(), 0.3).unwrap());
 }
 
 /// Uniform in [lo, hi) from a SplitMix64 state.
@@ -411,6 +414,53 @@ fn one_wrong_hessian_entry_fails_and_names_the_entry() {
     match r.into_result() {
         Err(Error::DerivativeCheck(msg)) => assert!(msg.contains("hessian[(4,1)]")),
         other => panic!("expected a DerivativeCheck error, got {other:?}"),
+    }
+}
+
+/// NeoHookean's closed-form P and tangent, without the bundled
+/// `psi_stress_tangent` (which then stays the AD default).
+struct TangentOnly(NeoHookean);
+
+impl EnergyDensity for TangentOnly {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        self.0.psi(f)
+    }
+    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+        self.0.first_piola(f)
+    }
+    fn tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> SMatrix<f64, DD, DD> {
+        self.0.tangent(f)
+    }
+}
+
+/// Forwards only ψ: every derivative is AD's.
+struct PsiOnly(NeoHookean);
+
+impl EnergyDensity for PsiOnly {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        self.0.psi(f)
+    }
+}
+
+#[test]
+fn a_hand_coded_tangent_that_elements_do_not_use_is_pointed_out() {
+    let f = gradients_3d()[1];
+    let r = check::density(&TangentOnly(NeoHookean::new(lame())), &f);
+    assert!(r.passed(), "correct, only slower: {r}");
+    assert_eq!(r.notes.len(), 1, "{r}");
+    assert!(
+        r.to_string().contains("override `psi_stress_tangent` too"),
+        "{r}"
+    );
+    for r in [
+        check::density(&NeoHookean::new(lame()), &f),
+        check::density(&PsiOnly(NeoHookean::new(lame())), &f),
+        check::density(&MooneyRivlin::from_lame(lame(), 0.3).unwrap(), &f),
+    ] {
+        assert!(r.passed() && r.notes.is_empty(), "{r}");
     }
 }
 

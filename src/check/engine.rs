@@ -322,6 +322,15 @@ fn measure(t: &dyn Target, x: &[f64], o: &Options, r: &mut Report) {
                 o.ad_tolerance
             ));
         }
+        // Bit-identical to AD while the separate Hessian is not: the combined
+        // method is the AD default, and the hand-coded Hessian goes unused
+        // by everything that calls the combined method.
+        if h_c == h_ad && h != h_ad {
+            r.notes.push(format!(
+                "`{name}` is AD's while the separate Hessian is hand-coded: elements call `{name}`, \
+                 so they do not use the hand-coded Hessian; override `{name}` too"
+            ));
+        }
     }
 
     // Central finite differences: of E for the gradient, of the provided

@@ -170,6 +170,9 @@ pub struct Report {
     pub hessian_taylor: Taylor,
     /// One readable line per failed check.
     pub failures: Vec<String>,
+    /// Remarks that are not failures, e.g. a hand-coded Hessian that the
+    /// combined method (what elements call) does not use.
+    pub notes: Vec<String>,
     /// The options (tolerances, steps, direction) the check ran with.
     pub options: Options,
 }
@@ -188,6 +191,7 @@ impl Report {
             gradient_taylor: Taylor::default(),
             hessian_taylor: Taylor::default(),
             failures: Vec::new(),
+            notes: Vec::new(),
             options,
         }
     }
@@ -335,6 +339,9 @@ impl fmt::Display for Report {
                      so a wrong gradient fails them too"
                 )?;
             }
+        }
+        for note in &self.notes {
+            writeln!(f, "  note: {note}")?;
         }
         Ok(())
     }
