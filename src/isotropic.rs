@@ -25,8 +25,9 @@
 //! Terms whose ψ̂ derivative is zero are skipped, so a model that ignores
 //! I₂ does not pay for it. The projected tangent uses the analytic
 //! eigensystem of Smith, De Goes and Kim (2019) in 3D
-//! ([`project_isotropic`]), with the singular-value quotients in closed form
-//! from the same three derivatives (no division by σᵢ − σⱼ):
+//! ([`project_isotropic_tangent`]), with the singular-value quotients in
+//! closed form from the same three derivatives (one AD pass serves the
+//! tangent and its projection; no division by σᵢ − σⱼ):
 //! shear (ψ̂ᵢ − ψ̂ⱼ)/(σᵢ − σⱼ) = 2ψ̂₁ + 2ψ̂₂(σₖ² − σᵢσⱼ) − ψ̂_J σₖ and
 //! rotation (ψ̂ᵢ + ψ̂ⱼ)/(σᵢ + σⱼ) = 2ψ̂₁ + 2ψ̂₂(σₖ² + σᵢσⱼ) + ψ̂_J σₖ,
 //! {i, j, k} = {0, 1, 2}.
@@ -60,7 +61,7 @@
 
 use crate::density::EnergyDensity;
 use crate::math::{cofactor, det, AssertDim, AssertSquare};
-use crate::projection::{project_isotropic, Projection, StretchHessian};
+use crate::projection::{project_isotropic_tangent, project_symmetric, Projection, StretchHessian};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -286,51 +287,72 @@ impl<M: IsotropicDensity> EnergyDensity for M {
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let () = AssertSquare::<D, DD>::OK;
         let inv = Invariants::of(f);
-        let (psi, d, dd) = invariant_derivatives(self, &inv);
-        let uses_i2 = d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0);
-        let g = invariant_gradients(f, inv.i1, uses_i2);
-        let p = combine(&g, &d);
-        let mut a = SMatrix::<f64, DD, DD>::zeros();
-        // Σₐ ψ̂ₐ ∂²Iₐ/∂F²
-        if d[0] != 0.0 {
-            for r in 0..DD {
-                a[(r, r)] = 2.0 * d[0];
-            }
-        }
-        if d[1] != 0.0 {
-            add_i2_hessian(&mut a, f, inv.i1, d[1]);
-        }
-        if d[2] != 0.0 {
-            add_det_hessian(&mut a, f, d[2]);
-        }
-        // Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ) vec(∂I_b)ᵀ
-        for x in 0..3 {
-            for y in 0..=x {
-                let s = dd[(x, y)];
-                if s != 0.0 {
-                    add_sym_outer(&mut a, &g[x], &g[y], if x == y { 0.5 * s } else { s });
-                }
-            }
-        }
-        for c in 0..DD {
-            for r in 0..c {
-                a[(r, c)] = a[(c, r)];
-            }
-        }
-        (psi, p, a)
+        chain_rule(f, &inv, invariant_derivatives(self, &inv))
     }
 
-    /// The analytic eigensystem in 3D (module documentation), the numeric
-    /// projection in 2D.
+    /// The analytic eigensystem in 3D (module documentation), sharing one
+    /// AD pass with the tangent; the numeric projection in 2D.
     fn projected_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        project_isotropic(self, f, projection, true, |s| stretch_hessian(self, s))
+        if D != 3 {
+            return project_symmetric(&self.tangent::<D, DD>(f), projection);
+        }
+        let f3 = Matrix3::from_column_slice(f.as_slice());
+        let inv = Invariants::of(&f3);
+        let derivatives = invariant_derivatives(self, &inv);
+        let a = project_isotropic_tangent(
+            &f3,
+            projection,
+            true,
+            |s| stretch_hessian(&derivatives, s),
+            || chain_rule::<3, 9>(&f3, &inv, derivatives).2,
+        );
+        SMatrix::from_column_slice(a.as_slice())
     }
+}
+
+/// ψ, P and ∂P/∂F from ψ̂'s derivatives (module documentation).
+fn chain_rule<const D: usize, const DD: usize>(
+    f: &SMatrix<f64, D, D>,
+    inv: &Invariants<f64>,
+    (psi, d, dd): (f64, Vector3<f64>, Matrix3<f64>),
+) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+    let () = AssertSquare::<D, DD>::OK;
+    let uses_i2 = d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0);
+    let g = invariant_gradients(f, inv.i1, uses_i2);
+    let p = combine(&g, &d);
+    let mut a = SMatrix::<f64, DD, DD>::zeros();
+    // Σₐ ψ̂ₐ ∂²Iₐ/∂F²
+    if d[0] != 0.0 {
+        for r in 0..DD {
+            a[(r, r)] = 2.0 * d[0];
+        }
+    }
+    if d[1] != 0.0 {
+        add_i2_hessian(&mut a, f, inv.i1, d[1]);
+    }
+    if d[2] != 0.0 {
+        add_det_hessian(&mut a, f, d[2]);
+    }
+    // Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ) vec(∂I_b)ᵀ
+    for x in 0..3 {
+        for y in 0..=x {
+            let s = dd[(x, y)];
+            if s != 0.0 {
+                add_sym_outer(&mut a, &g[x], &g[y], if x == y { 0.5 * s } else { s });
+            }
+        }
+    }
+    for c in 0..DD {
+        for r in 0..c {
+            a[(r, c)] = a[(c, r)];
+        }
+    }
+    (psi, p, a)
 }
 
 /// Σₐ dₐ gₐ, skipping zero coefficients.
@@ -346,16 +368,13 @@ fn combine<const D: usize>(g: &[SMatrix<f64, D, D>; 3], d: &SVector<f64, 3>) -> 
 
 /// ∂²ψ̂/∂σᵢ∂σⱼ and the pair quotients of [`StretchHessian`] from ψ̂'s
 /// derivatives in invariant space, at signed singular values σ.
-fn stretch_hessian<M: IsotropicDensity + ?Sized>(m: &M, s: &Vector3<f64>) -> StretchHessian {
+fn stretch_hessian(
+    (_, d, dd): &(f64, Vector3<f64>, Matrix3<f64>),
+    s: &Vector3<f64>,
+) -> StretchHessian {
     let (s0, s1, s2) = (s[0], s[1], s[2]);
     let sq = s.map(|x| x * x);
-    let inv = Invariants {
-        i1: sq.sum(),
-        i2: sq[0] * sq[1] + sq[0] * sq[2] + sq[1] * sq[2],
-        j: s0 * s1 * s2,
-        dim: 3,
-    };
-    let (_, d, dd) = invariant_derivatives(m, &inv);
+    let i1 = sq.sum();
     // ∂Iₐ/∂σᵢ as the columns of a 3 × 3 (row i, column a).
     let other = |i: usize| match i {
         0 => s1 * s2,
@@ -364,13 +383,13 @@ fn stretch_hessian<M: IsotropicDensity + ?Sized>(m: &M, s: &Vector3<f64>) -> Str
     };
     let di = Matrix3::from_fn(|i, a| match a {
         0 => 2.0 * s[i],
-        1 => 2.0 * s[i] * (inv.i1 - sq[i]),
+        1 => 2.0 * s[i] * (i1 - sq[i]),
         _ => other(i),
     });
     let third = |i: usize, j: usize| s[3 - i - j];
     let scaling = Matrix3::from_fn(|i, j| {
         let second = if i == j {
-            2.0 * d[0] + 2.0 * d[1] * (inv.i1 - sq[i])
+            2.0 * d[0] + 2.0 * d[1] * (i1 - sq[i])
         } else {
             4.0 * d[1] * s[i] * s[j] + d[2] * third(i, j)
         };
