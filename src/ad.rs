@@ -66,6 +66,7 @@ use crate::stencil::{flatten, unflatten, AssertCoords, Stencil};
 use nalgebra::{Const, SMatrix, SVector, Vector3};
 use num_dual::{gradient, Derivative, DualVec};
 
+mod elementary;
 #[doc(hidden)]
 pub mod strategies;
 mod sym_dual2;
@@ -199,7 +200,7 @@ mod tests {
     use super::*;
     use crate::energies::{Arap, Corotated, LinearElastic, NeoHookean, StVK, StableNeoHookean};
     use crate::{Lame, Real};
-    use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+    use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};
 
     /// Forwards only ψ, so that every derivative comes from AD.
     struct PsiOnly<M>(M);
@@ -320,6 +321,82 @@ mod tests {
 
     fn lame() -> Lame {
         Lame::from_young_poisson(1e5, 0.3).unwrap()
+    }
+
+    /// Every elementary function of `DualNum`, coupled across entries of F
+    /// so that cross derivatives matter.
+    struct Elementary;
+
+    impl EnergyDensity for Elementary {
+        fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+            let (a, b, c) = (f[(0, 0)], f[(1, 1)], f[(0, 1)]);
+            let u = a * b; // ≈ 1, positive
+            let s = c * a * 0.5; // small: |s| < 1
+            let (sin, cos) = s.sin_cos();
+            let terms = [
+                u.recip(),
+                u.powi(3),
+                u.powi(-2),
+                u.powf(2.5),
+                u.sqrt(),
+                u.cbrt(),
+                s.exp(),
+                s.exp2(),
+                s.exp_m1(),
+                u.ln(),
+                u.log(3.0),
+                u.log2(),
+                u.log10(),
+                s.ln_1p(),
+                s.sin() * a,
+                s.cos() * b,
+                s.tan(),
+                sin * cos * u,
+                s.asin(),
+                s.acos() * a,
+                s.atan(),
+                s.atan2(u),
+                u.atan2(s),
+                s.sinh(),
+                s.cosh() * b,
+                s.tanh(),
+                s.asinh(),
+                (u + 1.0).acosh(),
+                s.atanh(),
+                s.sph_j0(),
+                s.sph_j1(),
+                s.sph_j2(),
+            ];
+            terms.iter().fold(T::zero(), |acc, t| acc + *t * b)
+        }
+    }
+
+    #[test]
+    fn every_elementary_function_matches_num_dual_on_both_second_order_scalars() {
+        fn one<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) {
+            let (psi, g, h) = reference::<_, D, DD>(&Elementary, f);
+            let tape = psi_stress_tangent::<_, D, DD>(&Elementary, f);
+            let dense = strategies::dense_psi_stress_tangent::<_, D, DD>(&Elementary, f);
+            for (name, (e, p, a)) in [("tape", tape), ("dense", dense)] {
+                assert_close(&format!("{name} D={D} ψ"), &[e], &[psi], 1e-13);
+                assert_close(
+                    &format!("{name} D={D} P"),
+                    p.as_slice(),
+                    g.as_slice(),
+                    1e-12,
+                );
+                assert_close(
+                    &format!("{name} D={D} ∂P/∂F"),
+                    a.as_slice(),
+                    h.as_slice(),
+                    1e-12,
+                );
+            }
+        }
+        one::<2, 4>(&Matrix2::new(1.1, 0.3, -0.1, 0.9));
+        one::<3, 9>(&Matrix3::new(
+            1.1, 0.3, 0.05, -0.1, 0.9, 0.1, 0.2, -0.05, 1.02,
+        ));
     }
 
     #[test]
