@@ -67,6 +67,7 @@ use nalgebra::{Const, SMatrix, SVector, Vector3};
 use num_dual::{gradient, Derivative, DualVec};
 
 mod elementary;
+mod scalar_traits;
 #[doc(hidden)]
 pub mod strategies;
 mod sym_dual2;

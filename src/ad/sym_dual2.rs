@@ -21,6 +21,7 @@
 //! `num_dual::Dual2SVec64`.
 
 use super::elementary::second_order_functions;
+use super::scalar_traits::scalar_traits;
 use num_dual::{DualNum, DualStruct, Mappable};
 use num_traits::{FromPrimitive, Inv, Num, One, Signed, Zero};
 use std::cmp::Ordering;
@@ -364,34 +365,6 @@ impl<const N: usize, const H: usize> Neg for &SymDual2<N, H> {
     }
 }
 
-/// `a op &b`, `&a op b`, `&a op &b` forwarded to `a op b` (the type is Copy).
-macro_rules! forward_ref_binop {
-    ($($tr:ident $m:ident),*) => {$(
-        impl<'a, const N: usize, const H: usize> $tr<&'a SymDual2<N, H>> for SymDual2<N, H> {
-            type Output = SymDual2<N, H>;
-            #[inline(always)]
-            fn $m(self, rhs: &'a SymDual2<N, H>) -> SymDual2<N, H> {
-                $tr::$m(self, *rhs)
-            }
-        }
-        impl<const N: usize, const H: usize> $tr<SymDual2<N, H>> for &SymDual2<N, H> {
-            type Output = SymDual2<N, H>;
-            #[inline(always)]
-            fn $m(self, rhs: SymDual2<N, H>) -> SymDual2<N, H> {
-                $tr::$m(*self, rhs)
-            }
-        }
-        impl<'a, const N: usize, const H: usize> $tr<&'a SymDual2<N, H>> for &SymDual2<N, H> {
-            type Output = SymDual2<N, H>;
-            #[inline(always)]
-            fn $m(self, rhs: &'a SymDual2<N, H>) -> SymDual2<N, H> {
-                $tr::$m(*self, *rhs)
-            }
-        }
-    )*};
-}
-forward_ref_binop!(Add add, Sub sub, Mul mul, Div div, Rem rem);
-
 impl<const N: usize, const H: usize> Add<f64> for SymDual2<N, H> {
     type Output = Self;
     #[inline(always)]
@@ -436,172 +409,11 @@ impl<const N: usize, const H: usize> Rem<f64> for SymDual2<N, H> {
     }
 }
 
-/// `a op= b` as `a = a op b`, for `Self` and `f64` right-hand sides.
-macro_rules! assign_ops {
-    ($($tr:ident $m:ident $op:tt),*) => {$(
-        impl<const N: usize, const H: usize> $tr for SymDual2<N, H> {
-            #[inline(always)]
-            fn $m(&mut self, rhs: Self) {
-                *self = *self $op rhs;
-            }
-        }
-        impl<const N: usize, const H: usize> $tr<f64> for SymDual2<N, H> {
-            #[inline(always)]
-            fn $m(&mut self, rhs: f64) {
-                *self = *self $op rhs;
-            }
-        }
-    )*};
-}
-assign_ops!(AddAssign add_assign +, SubAssign sub_assign -, MulAssign mul_assign *,
-    DivAssign div_assign /, RemAssign rem_assign %);
-
-impl<const N: usize, const H: usize> Inv for SymDual2<N, H> {
-    type Output = Self;
-    #[inline]
-    fn inv(self) -> Self {
-        self.recip()
-    }
-}
-
-impl<const N: usize, const H: usize> Sum for SymDual2<N, H> {
-    fn sum<I: Iterator<Item = Self>>(iter: I) -> Self {
-        iter.fold(Self::zero(), |s, x| s + x)
-    }
-}
-
-impl<'a, const N: usize, const H: usize> Sum<&'a SymDual2<N, H>> for SymDual2<N, H> {
-    fn sum<I: Iterator<Item = &'a Self>>(iter: I) -> Self {
-        iter.fold(Self::zero(), |s, x| s + *x)
-    }
-}
-
-impl<const N: usize, const H: usize> Product for SymDual2<N, H> {
-    fn product<I: Iterator<Item = Self>>(iter: I) -> Self {
-        iter.fold(Self::one(), |s, x| s * x)
-    }
-}
-
-impl<'a, const N: usize, const H: usize> Product<&'a SymDual2<N, H>> for SymDual2<N, H> {
-    fn product<I: Iterator<Item = &'a Self>>(iter: I) -> Self {
-        iter.fold(Self::one(), |s, x| s * *x)
-    }
-}
-
 // ---------------------------------------------------------------------------
 // num-traits
 // ---------------------------------------------------------------------------
 
-impl<const N: usize, const H: usize> Zero for SymDual2<N, H> {
-    #[inline]
-    fn zero() -> Self {
-        Self::constant(0.0)
-    }
-    #[inline]
-    fn is_zero(&self) -> bool {
-        self.re == 0.0
-    }
-}
-
-impl<const N: usize, const H: usize> One for SymDual2<N, H> {
-    #[inline]
-    fn one() -> Self {
-        Self::constant(1.0)
-    }
-}
-
-impl<const N: usize, const H: usize> Num for SymDual2<N, H> {
-    type FromStrRadixErr = <f64 as Num>::FromStrRadixErr;
-    fn from_str_radix(s: &str, radix: u32) -> Result<Self, Self::FromStrRadixErr> {
-        f64::from_str_radix(s, radix).map(Self::constant)
-    }
-}
-
-impl<const N: usize, const H: usize> Signed for SymDual2<N, H> {
-    #[inline]
-    fn abs(&self) -> Self {
-        if self.re < 0.0 {
-            -*self
-        } else {
-            *self
-        }
-    }
-    #[inline]
-    fn abs_sub(&self, other: &Self) -> Self {
-        if self.re > other.re {
-            *self - *other
-        } else {
-            Self::zero()
-        }
-    }
-    #[inline]
-    fn signum(&self) -> Self {
-        Self::constant(if self.re > 0.0 {
-            1.0
-        } else if self.re == 0.0 {
-            0.0
-        } else {
-            -1.0
-        })
-    }
-    #[inline]
-    fn is_positive(&self) -> bool {
-        Signed::is_positive(&self.re)
-    }
-    #[inline]
-    fn is_negative(&self) -> bool {
-        Signed::is_negative(&self.re)
-    }
-}
-
-impl<const N: usize, const H: usize> FromPrimitive for SymDual2<N, H> {
-    fn from_i64(n: i64) -> Option<Self> {
-        f64::from_i64(n).map(Self::constant)
-    }
-    fn from_u64(n: u64) -> Option<Self> {
-        f64::from_u64(n).map(Self::constant)
-    }
-    fn from_f64(n: f64) -> Option<Self> {
-        Some(Self::constant(n))
-    }
-}
-
-impl<const N: usize, const H: usize> From<f64> for SymDual2<N, H> {
-    #[inline]
-    fn from(re: f64) -> Self {
-        Self::constant(re)
-    }
-}
-
-/// Comparisons look at the real part only (as in num-dual), so branches
-/// follow the same path as the `f64` code.
-impl<const N: usize, const H: usize> PartialEq for SymDual2<N, H> {
-    #[inline]
-    fn eq(&self, other: &Self) -> bool {
-        self.re == other.re
-    }
-}
-
-impl<const N: usize, const H: usize> PartialEq<f64> for SymDual2<N, H> {
-    #[inline]
-    fn eq(&self, other: &f64) -> bool {
-        self.re == *other
-    }
-}
-
-impl<const N: usize, const H: usize> PartialOrd for SymDual2<N, H> {
-    #[inline]
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        self.re.partial_cmp(&other.re)
-    }
-}
-
-impl<const N: usize, const H: usize> PartialOrd<f64> for SymDual2<N, H> {
-    #[inline]
-    fn partial_cmp(&self, other: &f64) -> Option<Ordering> {
-        self.re.partial_cmp(other)
-    }
-}
+scalar_traits!([const N: usize, const H: usize] SymDual2<N, H>);
 
 impl<const N: usize, const H: usize> fmt::Debug for SymDual2<N, H> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -627,27 +439,6 @@ impl<const N: usize, const H: usize> fmt::Display for SymDual2<N, H> {
             write!(f, " + {:?}ε²", self.h())?;
         }
         Ok(())
-    }
-}
-
-impl<const N: usize, const H: usize> DualStruct for SymDual2<N, H> {
-    type Real = f64;
-    type Inner = f64;
-    #[inline]
-    fn re(&self) -> f64 {
-        self.re
-    }
-    #[inline]
-    fn from_inner(inner: &f64) -> Self {
-        Self::constant(*inner)
-    }
-}
-
-impl<const N: usize, const H: usize> Mappable<Self> for SymDual2<N, H> {
-    type Output<O> = O;
-    #[inline]
-    fn map_dual<M: Fn(Self) -> O, O>(self, f: M) -> O {
-        f(self)
     }
 }
 

@@ -31,6 +31,7 @@
 //! wrong derivatives.
 
 use super::elementary::second_order_functions;
+use super::scalar_traits::scalar_traits;
 use nalgebra::SMatrix;
 use num_dual::{DualNum, DualStruct, Mappable};
 use num_traits::{FromPrimitive, Inv, Num, One, Signed, Zero};
@@ -608,34 +609,6 @@ impl Neg for &TapeDual {
     }
 }
 
-/// `a op &b`, `&a op b`, `&a op &b` forwarded to `a op b` (the type is Copy).
-macro_rules! forward_ref_binop {
-    ($($tr:ident $m:ident),*) => {$(
-        impl<'a> $tr<&'a TapeDual> for TapeDual {
-            type Output = TapeDual;
-            #[inline]
-            fn $m(self, rhs: &'a TapeDual) -> TapeDual {
-                $tr::$m(self, *rhs)
-            }
-        }
-        impl $tr<TapeDual> for &TapeDual {
-            type Output = TapeDual;
-            #[inline]
-            fn $m(self, rhs: TapeDual) -> TapeDual {
-                $tr::$m(*self, rhs)
-            }
-        }
-        impl<'a> $tr<&'a TapeDual> for &TapeDual {
-            type Output = TapeDual;
-            #[inline]
-            fn $m(self, rhs: &'a TapeDual) -> TapeDual {
-                $tr::$m(*self, *rhs)
-            }
-        }
-    )*};
-}
-forward_ref_binop!(Add add, Sub sub, Mul mul, Div div, Rem rem);
-
 impl Add<f64> for TapeDual {
     type Output = Self;
     #[inline]
@@ -686,172 +659,11 @@ impl Rem<f64> for TapeDual {
     }
 }
 
-/// `a op= b` as `a = a op b`, for `Self` and `f64` right-hand sides.
-macro_rules! assign_ops {
-    ($($tr:ident $m:ident $op:tt),*) => {$(
-        impl $tr for TapeDual {
-            #[inline]
-            fn $m(&mut self, rhs: Self) {
-                *self = *self $op rhs;
-            }
-        }
-        impl $tr<f64> for TapeDual {
-            #[inline]
-            fn $m(&mut self, rhs: f64) {
-                *self = *self $op rhs;
-            }
-        }
-    )*};
-}
-assign_ops!(AddAssign add_assign +, SubAssign sub_assign -, MulAssign mul_assign *,
-    DivAssign div_assign /, RemAssign rem_assign %);
-
-impl Inv for TapeDual {
-    type Output = Self;
-    #[inline]
-    fn inv(self) -> Self {
-        self.recip()
-    }
-}
-
-impl Sum for TapeDual {
-    fn sum<I: Iterator<Item = Self>>(iter: I) -> Self {
-        iter.fold(Self::zero(), |s, x| s + x)
-    }
-}
-
-impl<'a> Sum<&'a TapeDual> for TapeDual {
-    fn sum<I: Iterator<Item = &'a Self>>(iter: I) -> Self {
-        iter.fold(Self::zero(), |s, x| s + *x)
-    }
-}
-
-impl Product for TapeDual {
-    fn product<I: Iterator<Item = Self>>(iter: I) -> Self {
-        iter.fold(Self::one(), |s, x| s * x)
-    }
-}
-
-impl<'a> Product<&'a TapeDual> for TapeDual {
-    fn product<I: Iterator<Item = &'a Self>>(iter: I) -> Self {
-        iter.fold(Self::one(), |s, x| s * *x)
-    }
-}
-
 // ---------------------------------------------------------------------------
 // num-traits, comparisons, formatting
 // ---------------------------------------------------------------------------
 
-impl Zero for TapeDual {
-    #[inline]
-    fn zero() -> Self {
-        Self::constant(0.0)
-    }
-    #[inline]
-    fn is_zero(&self) -> bool {
-        self.re == 0.0
-    }
-}
-
-impl One for TapeDual {
-    #[inline]
-    fn one() -> Self {
-        Self::constant(1.0)
-    }
-}
-
-impl Num for TapeDual {
-    type FromStrRadixErr = <f64 as Num>::FromStrRadixErr;
-    fn from_str_radix(s: &str, radix: u32) -> Result<Self, Self::FromStrRadixErr> {
-        f64::from_str_radix(s, radix).map(Self::constant)
-    }
-}
-
-impl Signed for TapeDual {
-    #[inline]
-    fn abs(&self) -> Self {
-        if self.is_positive() {
-            *self
-        } else {
-            -*self
-        }
-    }
-    #[inline]
-    fn abs_sub(&self, other: &Self) -> Self {
-        if self.re > other.re {
-            *self - *other
-        } else {
-            Self::zero()
-        }
-    }
-    #[inline]
-    fn signum(&self) -> Self {
-        Self::constant(if self.re > 0.0 {
-            1.0
-        } else if self.re == 0.0 {
-            0.0
-        } else {
-            -1.0
-        })
-    }
-    #[inline]
-    fn is_positive(&self) -> bool {
-        Signed::is_positive(&self.re)
-    }
-    #[inline]
-    fn is_negative(&self) -> bool {
-        Signed::is_negative(&self.re)
-    }
-}
-
-impl FromPrimitive for TapeDual {
-    fn from_i64(n: i64) -> Option<Self> {
-        f64::from_i64(n).map(Self::constant)
-    }
-    fn from_u64(n: u64) -> Option<Self> {
-        f64::from_u64(n).map(Self::constant)
-    }
-    fn from_f64(n: f64) -> Option<Self> {
-        Some(Self::constant(n))
-    }
-}
-
-impl From<f64> for TapeDual {
-    #[inline]
-    fn from(re: f64) -> Self {
-        Self::constant(re)
-    }
-}
-
-/// Comparisons look at the value only (as in num-dual), so branches follow
-/// the same path as the `f64` code.
-impl PartialEq for TapeDual {
-    #[inline]
-    fn eq(&self, other: &Self) -> bool {
-        self.re == other.re
-    }
-}
-
-impl PartialEq<f64> for TapeDual {
-    #[inline]
-    fn eq(&self, other: &f64) -> bool {
-        self.re == *other
-    }
-}
-
-impl PartialOrd for TapeDual {
-    #[inline]
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        self.re.partial_cmp(&other.re)
-    }
-}
-
-impl PartialOrd<f64> for TapeDual {
-    #[inline]
-    fn partial_cmp(&self, other: &f64) -> Option<Ordering> {
-        self.re.partial_cmp(other)
-    }
-}
+scalar_traits!([] TapeDual);
 
 impl fmt::Debug for TapeDual {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -871,27 +683,6 @@ impl fmt::Display for TapeDual {
             write!(f, " (tape node {})", self.node)?;
         }
         Ok(())
-    }
-}
-
-impl DualStruct for TapeDual {
-    type Real = f64;
-    type Inner = f64;
-    #[inline]
-    fn re(&self) -> f64 {
-        self.re
-    }
-    #[inline]
-    fn from_inner(inner: &f64) -> Self {
-        Self::constant(*inner)
-    }
-}
-
-impl Mappable<Self> for TapeDual {
-    type Output<O> = O;
-    #[inline]
-    fn map_dual<M: Fn(Self) -> O, O>(self, f: M) -> O {
-        f(self)
     }
 }
 
