@@ -84,7 +84,14 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
     }
 
     /// ∂²W/∂x² = V Bᵀ A B for the tangent A = ∂P/∂F, exploiting the
-    /// structure of B instead of forming it.
+    /// structure of B instead of forming it:
+    ///
+    /// 1. the vertex blocks H_cb = V Σⱼₗ A[(·,j),(·,l)] g_cj g_bl for
+    ///    1 ≤ b ≤ c (the lower triangle; H_bc = H_cbᵀ);
+    /// 2. vertex 0 from translation invariance, g₀ = −Σ_b g_b:
+    ///    H_0b = −Σ_{c≥1} H_cb and H_00 = −Σ_{b≥1} H_0b.
+    ///
+    /// The result is exactly symmetric when A is.
     #[inline]
     pub fn hessian<const DD: usize, const K: usize>(
         &self,
@@ -93,25 +100,42 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
         let () = AssertSquare::<D, DD>::OK;
         assert!(K == D * N);
         let mut h = SMatrix::<f64, K, K>::zeros();
-        for b in 0..N {
+        for b in 1..N {
             let gb = &self.grads[b];
             for k in 0..D {
-                // w = A[:, vec(e_k g_bᵀ)] = Σ_l A[:, k + D l] g_b[l]
+                // w = V A[:, vec(e_k g_bᵀ)] = V Σ_l A[:, k + D l] g_b[l]
                 let mut w = SVector::<f64, DD>::zeros();
                 for l in 0..D {
-                    w.axpy(gb[l], &a.column(k + D * l), 1.0);
+                    w.axpy(gb[l] * self.measure, &a.column(k + D * l), 1.0);
                 }
                 let col = D * b + k;
-                for c in 0..N {
+                for c in b..N {
                     let gc = &self.grads[c];
-                    for i in 0..D {
+                    // On the diagonal block, the lower triangle only.
+                    let first = if c == b { k } else { 0 };
+                    for i in first..D {
                         let mut s = 0.0;
                         for j in 0..D {
                             s += w[i + D * j] * gc[j];
                         }
-                        h[(D * c + i, col)] = s * self.measure;
+                        h[(D * c + i, col)] = s;
+                        h[(col, D * c + i)] = s;
                     }
                 }
+            }
+        }
+        for col in D..K {
+            for i in 0..D {
+                let s: f64 = (1..N).map(|c| h[(D * c + i, col)]).sum();
+                h[(i, col)] = -s;
+                h[(col, i)] = -s;
+            }
+        }
+        for k in 0..D {
+            for i in k..D {
+                let s: f64 = (1..N).map(|b| h[(i, D * b + k)]).sum();
+                h[(i, k)] = -s;
+                h[(k, i)] = -s;
             }
         }
         h
