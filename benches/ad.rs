@@ -216,33 +216,10 @@ fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.35).unwrap()
 }
 
-/// Neo-Hookean (as `NeoHookean`) written in invariants.
-struct NeoHookeanInv(Lame);
-
-impl IsotropicDensity for NeoHookeanInv {
-    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda, .. } = self.0;
-        if inv.j <= 0.0 {
-            return T::from(f64::INFINITY);
-        }
-        let ln_j = inv.j.ln();
-        (inv.i1 - inv.dim as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda)
-    }
-}
-
-/// StVK (as `StVK`) in invariants: tr E = (I₁ − D)/2,
-/// E:E = ¼(I₁² − 2I₂ − 2I₁ + D).
-struct StVKInv(Lame);
-
-impl IsotropicDensity for StVKInv {
-    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda, .. } = self.0;
-        let d = inv.dim as f64;
-        let tr_e = (inv.i1 - d) * 0.5;
-        let e_e = (inv.i1 * inv.i1 - inv.i2 * 2.0 - inv.i1 * 2.0 + d) * 0.25;
-        e_e * mu + tr_e * tr_e * (0.5 * lambda)
-    }
-}
+/// Neo-Hookean and StVK (as `NeoHookean`, `StVK`) written in invariants.
+#[path = "../tests/common/invariant_models.rs"]
+mod invariant_models;
+use invariant_models::{NeoHookeanInv, StVKInv};
 
 /// (g) The same ψ in invariant space, next to the strategies of `label`.
 fn bench_invariants<M: EnergyDensity, I: EnergyDensity>(

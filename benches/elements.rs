@@ -42,22 +42,12 @@ impl<M: EnergyDensity> EnergyDensity for AdOnly<M> {
     }
 }
 
-/// The seed's Neo-Hookean written in invariants, ψ̂(I₁, I₂, J) =
-/// μ/2 (I₁ − 3) − μ ln J + λ/2 ln² J: AD over the 3 invariants and the
-/// framework's closed-form chain rule to F ([`IsotropicDensity`]). No
-/// hand-coded derivative anywhere.
-struct NeoHookeanInvariants(Lame);
-
-impl IsotropicDensity for NeoHookeanInvariants {
-    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda, .. } = self.0;
-        if inv.j <= 0.0 {
-            return T::from(f64::INFINITY);
-        }
-        let ln_j = inv.j.ln();
-        (inv.i1 - inv.dim as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda)
-    }
-}
+/// The seed's Neo-Hookean written in invariants ([`IsotropicDensity`]): AD
+/// over the 3 invariants and the framework's closed-form chain rule to F,
+/// no hand-coded derivative anywhere.
+#[path = "../tests/common/invariant_models.rs"]
+mod invariant_models;
+use invariant_models::NeoHookeanInv as NeoHookeanInvariants;
 
 fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.4).expect("valid parameters")

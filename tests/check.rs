@@ -436,15 +436,6 @@ impl EnergyDensity for TangentOnly {
     }
 }
 
-/// Forwards only ψ: every derivative is AD's.
-struct PsiOnly(NeoHookean);
-
-impl EnergyDensity for PsiOnly {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi(f)
-    }
-}
-
 #[test]
 fn a_hand_coded_tangent_that_elements_do_not_use_is_pointed_out() {
     let f = gradients_3d()[1];
@@ -457,7 +448,7 @@ fn a_hand_coded_tangent_that_elements_do_not_use_is_pointed_out() {
     );
     for r in [
         check::density(&NeoHookean::new(lame()), &f),
-        check::density(&PsiOnly(NeoHookean::new(lame())), &f),
+        check::density(&ergon::ad::AdOnly(NeoHookean::new(lame())), &f),
         check::density(&MooneyRivlin::from_lame(lame(), 0.3).unwrap(), &f),
     ] {
         assert!(r.passed() && r.notes.is_empty(), "{r}");

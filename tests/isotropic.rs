@@ -14,37 +14,12 @@ use proptest::prelude::*;
 #[path = "common/deformation.rs"]
 mod deformation;
 use deformation::{deformation2, deformation3};
+#[path = "common/invariant_models.rs"]
+mod invariant_models;
+use invariant_models::{linear_tangent, NeoHookeanInv, StVKInv};
 
 fn lame() -> Lame {
     Lame::from_young_poisson(2.5e3, 0.37).expect("valid")
-}
-
-/// The seed's Neo-Hookean, μ/2 (I₁ − D) − μ ln J + λ/2 ln² J, +∞ for J ≤ 0.
-struct NeoHookeanInv(Lame);
-
-impl IsotropicDensity for NeoHookeanInv {
-    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda, .. } = self.0;
-        if inv.j <= 0.0 {
-            return T::from(f64::INFINITY);
-        }
-        let ln_j = inv.j.ln();
-        (inv.i1 - inv.dim as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda)
-    }
-}
-
-/// StVK in invariants: tr E = (I₁ − D)/2, E:E = ¼(I₁² − 2I₂ − 2I₁ + D).
-/// Exercises ∂I₂/∂F and ∂²I₂/∂F².
-struct StVKInv(Lame);
-
-impl IsotropicDensity for StVKInv {
-    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
-        let Lame { mu, lambda, .. } = self.0;
-        let d = inv.dim as f64;
-        let tr_e = (inv.i1 - d) * 0.5;
-        let e_e = (inv.i1 * inv.i1 - inv.i2 * 2.0 - inv.i1 * 2.0 + d) * 0.25;
-        e_e * mu + tr_e * tr_e * (0.5 * lambda)
-    }
 }
 
 /// Compressible Mooney–Rivlin with every invariant coupled:
@@ -205,12 +180,7 @@ fn the_rest_state_is_stress_free_with_the_linear_elastic_tangent() {
     let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&Matrix3::identity());
     assert_eq!(psi, 0.0);
     assert!(p.norm() < 1e-12 * mu, "{p}");
-    // λ δᵢⱼδₖₗ + μ(δᵢₖδⱼₗ + δᵢₗδⱼₖ)
-    let expected = SMatrix::<f64, 9, 9>::from_fn(|r, c| {
-        let (i, j, k, l) = (r % 3, r / 3, c % 3, c / 3);
-        let d = |a: usize, b: usize| f64::from(u8::from(a == b));
-        lambda * d(i, j) * d(k, l) + mu * (d(i, k) * d(j, l) + d(i, l) * d(j, k))
-    });
+    let expected = linear_tangent::<3, 9>(mu, lambda);
     assert!((a - expected).norm() < 1e-12 * expected.norm(), "{a}");
 }
 
@@ -292,11 +262,7 @@ fn builtin_mooney_rivlin_linearizes_to_its_lame_parameters() {
     let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&Matrix3::identity());
     assert!(psi.abs() < 1e-12 * mu, "ψ(I) = {psi}");
     assert!(p.norm() < 1e-12 * mu, "{p}");
-    let expected = SMatrix::<f64, 9, 9>::from_fn(|r, c| {
-        let (i, j, k, l) = (r % 3, r / 3, c % 3, c / 3);
-        let d = |a: usize, b: usize| f64::from(u8::from(a == b));
-        lambda * d(i, j) * d(k, l) + mu * (d(i, k) * d(j, l) + d(i, l) * d(j, k))
-    });
+    let expected = linear_tangent::<3, 9>(mu, lambda);
     assert!((a - expected).norm() < 1e-10 * expected.norm(), "{a}");
     let (_, p2, _) = m.psi_stress_tangent::<2, 4>(&Matrix2::identity());
     assert!(p2.norm() < 1e-12 * mu, "{p2}");

@@ -22,6 +22,9 @@ use proptest::prelude::*;
 #[path = "common/deformation.rs"]
 mod deformation;
 use deformation::{deformation2, deformation3, rotation2, rotation3, rotation3_about};
+#[path = "common/invariant_models.rs"]
+mod invariant_models;
+use invariant_models::linear_tangent;
 
 // ---------------------------------------------------------------------------
 // Helpers
@@ -52,15 +55,6 @@ fn delta(i: usize, j: usize) -> f64 {
     } else {
         0.0
     }
-}
-
-/// λ δᵢⱼδₖₗ + μ(δᵢₖδⱼₗ + δᵢₗδⱼₖ) in column-major `vec` order.
-fn linear_tangent<const D: usize, const DD: usize>(mu: f64, lambda: f64) -> SMatrix<f64, DD, DD> {
-    SMatrix::from_fn(|r, c| {
-        let (i, j, k, l) = (r % D, r / D, c % D, c / D);
-        lambda * delta(i, j) * delta(k, l)
-            + mu * (delta(i, k) * delta(j, l) + delta(i, l) * delta(j, k))
-    })
 }
 
 /// The `DD × DD` matrix of X ↦ R X acting on column-major `vec(X)`: I ⊗ R.
