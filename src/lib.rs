@@ -31,15 +31,20 @@
 //!
 //! # The pipeline, module by module
 //!
-//! | stage | what | where |
+//! | stage | what | folder (modules) |
 //! |---|---|---|
 //! | discretize the real world | vertices, tets, triangles; generators and file I/O (Gmsh, TetGen, OBJ, VTU) | [`mesh`] |
-//! | measure deformation | F = Ds Dm⁻¹, edge lengths, areas, dihedral angles | [`Tet4`], [`Tri3`], [`math`], [`energies`] |
-//! | turn it into an energy | ψ(F) ([`EnergyDensity`]), an isotropic ψ̂(I₁, I₂, J) ([`IsotropicDensity`]) or a discrete energy over a few vertices ([`Stencil`]); the built-ins | [`density`], [`isotropic`], [`stencil`], [`energies`] |
-//! | forces and Hessians | dual-number AD by default (over F, or over three invariants and a closed-form chain rule), hand-coded kernels for built-ins, verified by [`check`] | [`ad`], [`isotropic`], [`check`] |
-//! | assemble | sparse, parallel, pattern built once, PSD projection | [`system`], [`term`], [`assembly`], [`projection`] |
-//! | integrate in time | variational implicit Euler (Newton + line search + sparse Cholesky/PCG), quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD | [`implicit_euler`], [`quasi_static`], [`newton`], [`linear_solver`], [`explicit`], [`linearized_implicit_euler`], [`xpbd`], [`constraint`] |
+//! | measure deformation | F = Ds Dm⁻¹ ([`Tet4`], [`Tri3`]); edge lengths, areas, dihedral angles in the stencils | [`element`], [`math`] |
+//! | turn it into an energy | ψ(F) ([`EnergyDensity`]), an isotropic ψ̂(I₁, I₂, J) ([`IsotropicDensity`]) or a discrete energy over a few vertices ([`Stencil`]); the built-ins | [`energy`] ([`density`], [`isotropic`], [`stencil`], [`constraint`]), [`energies`] |
+//! | forces and Hessians | dual-number AD by default (over F, or over three invariants and a closed-form chain rule), hand-coded kernels for built-ins, verified by [`check`] | [`ad`], [`check`] |
+//! | assemble | the system, its terms; sparse, parallel, pattern built once | [`assemble`] ([`system`], [`term`], [`assembly`]) |
+//! | linear algebra | PSD projection, sparse Cholesky and PCG | [`linalg`] ([`projection`], [`linear_solver`]) |
+//! | minimize | Newton + line search on an objective, plain reports | [`solve`] ([`newton`], [`line_search`], [`report`]) |
+//! | integrate in time | variational implicit Euler, quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD | [`integrate`] ([`implicit_euler`], [`quasi_static`], [`linearized_implicit_euler`], [`explicit`], [`xpbd`]) |
 //! | look at it | ParaView/Blender frames, PNG snapshots | [`mesh`], [`render`] |
+//!
+//! The flat paths of earlier versions (`ergon::density`, `ergon::newton`, …) are re-exports of
+//! the modules in these folders.
 //!
 //! Energies know nothing of solvers, integrators know nothing of materials,
 //! and only the assembly knows the mesh. Every fallible function returns
@@ -47,36 +52,30 @@
 #![warn(missing_docs)]
 
 pub mod ad;
-pub mod assembly;
+pub mod assemble;
 pub mod check;
-pub mod constraint;
-pub mod density;
+pub mod element;
 #[path = "../energies/mod.rs"]
 pub mod energies;
+pub mod energy;
 pub mod error;
-pub mod explicit;
-pub mod implicit_euler;
-pub mod integrator;
-pub mod isotropic;
-pub mod lame;
-pub mod line_search;
-pub mod linear_solver;
-pub mod linearized_implicit_euler;
-pub mod math;
+pub mod integrate;
+pub mod linalg;
 pub mod mesh;
-pub mod newton;
-pub mod projection;
-pub mod quasi_static;
 pub mod render;
-pub mod report;
-pub mod scalar;
-mod simplex;
-pub mod stencil;
-pub mod system;
-pub mod term;
-pub mod tet4;
-pub mod tri3;
-pub mod xpbd;
+pub mod solve;
+
+// The flat module paths of earlier releases (`ergon::density`, `ergon::newton`, …) stay
+// valid: each names the module in its pipeline folder.
+pub use assemble::{assembly, system, term};
+pub(crate) use element::simplex;
+pub use element::{tet4, tri3};
+pub use energy::{constraint, density, isotropic, lame, math, scalar, stencil};
+pub use integrate::{
+    explicit, implicit_euler, integrator, linearized_implicit_euler, quasi_static, xpbd,
+};
+pub use linalg::{linear_solver, projection};
+pub use solve::{line_search, newton, report};
 
 pub use density::EnergyDensity;
 pub use error::{Error, Result};

@@ -1,0 +1,6 @@
+//! Stage 5, assemble: the system being simulated, its terms and the sparse, parallel assembly of
+//! energy, gradient and Hessian (pattern built once, values refilled).
+
+pub mod assembly;
+pub mod system;
+pub mod term;

@@ -1,0 +1,9 @@
+//! Stage 7, integrate in time: the `Integrator` trait and the implicit, linearized, quasi-static,
+//! explicit and XPBD steppers.
+
+pub mod explicit;
+pub mod implicit_euler;
+pub mod integrator;
+pub mod linearized_implicit_euler;
+pub mod quasi_static;
+pub mod xpbd;

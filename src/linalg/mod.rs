@@ -1,0 +1,5 @@
+//! Linear algebra for the solvers: PSD projection of element Hessians and the sparse linear
+//! solvers.
+
+pub mod linear_solver;
+pub mod projection;
