@@ -1,10 +1,10 @@
 //! AD strategies for ψ, P = ∂ψ/∂F and ∂P/∂F, and for stencil Hessians,
 //! against hand-coded kernels, all in one run so that ratios are meaningful.
 //!
-//! `cargo bench --bench ad` (criterion, 2 s per benchmark; medians in
-//! `target/criterion/*/new/estimates.json`). Every strategy is checked
-//! against `num_dual::hessian` (≤ 1e-12 relative) before it is timed. The
-//! measured numbers are in the documentation of `ergon::ad`.
+//! `cargo bench --bench ad --features ad-strategies` (criterion, 2 s per
+//! benchmark; medians in `target/criterion/*/new/estimates.json`). Every
+//! strategy is checked against `num_dual::hessian` (≤ 1e-12 relative) before
+//! it is timed. The measured numbers are in BENCHMARKS.md ("AD strategies").
 //!
 //! Strategies for (ψ, P, ∂P/∂F) of a material that only implements ψ:
 //! - `num_dual_hessian`: `num_dual::hessian` with `Dual2SVec64<D²>` over vec(F)
@@ -17,7 +17,8 @@
 //!   forward-over-forward per column of F;
 //! - `dense_sym_dual`: one pass of a dense second-order dual carrying the
 //!   gradient and the packed upper-triangular Hessian (`src/ad/sym_dual2.rs`,
-//!   via the hidden `ergon::ad::strategies`);
+//!   via the hidden `ergon::ad::strategies` of the non-default feature
+//!   `ad-strategies`);
 //! - `ergon_ad`: `ergon::ad::psi_stress_tangent`, the tape
 //!   (`src/ad/tape.rs`);
 //! - `invariant_space` (Neo-Hookean, StVK): the same ψ written as an

@@ -1,4 +1,4 @@
-//! Triangle-area energy in the seed's form.
+//! Triangle-area energy in the lecture's form.
 
 use crate::prelude::*;
 
@@ -7,7 +7,7 @@ use crate::prelude::*;
 const COLLAPSED: f64 = 1e-12;
 const DEGENERATE: f64 = 1e-12;
 
-/// Triangle-area energy over 3 vertices, in the seed's form
+/// Triangle-area energy over 3 vertices, in the lecture's form
 ///
 /// E = k (1 − A/Ā)² Ā,  A = ‖n‖/2,  n = (x₁ − x₀) × (x₂ − x₀),
 ///
@@ -55,7 +55,7 @@ const DEGENERATE: f64 = 1e-12;
 /// # Ok::<(), ergon::Error>(())
 /// ```
 ///
-/// Reference: the seed lecture ("area constraint").
+/// Reference: the lecture *Physics Based Animation* ("area constraint").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Area {
     rest_area: f64,

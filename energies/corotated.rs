@@ -2,7 +2,7 @@
 
 use crate::prelude::*;
 
-/// Corotated elasticity (the seed's form), with the polar decomposition
+/// Corotated elasticity (the lecture's form), with the polar decomposition
 /// F = R S:
 ///
 /// ψ = μ‖S − I‖²_F + λ/2 tr²(S − I),  P = 2μ(F − R) + λ tr(S − I) R,
@@ -22,7 +22,7 @@ use crate::prelude::*;
 /// ergon does not ship it. For simulations that invert, use
 /// [`StableNeoHookean`](super::StableNeoHookean).
 ///
-/// Reference: the seed lecture; McAdams et al., "Efficient elasticity for
+/// Reference: the lecture *Physics Based Animation*; McAdams et al., "Efficient elasticity for
 /// character skinning with contact and collisions" (SIGGRAPH 2011); for the
 /// inversion-resisting variant, Stomakhin et al., "Energetically consistent
 /// invertible elasticity" (SCA 2012).

@@ -8,7 +8,7 @@ use crate::prelude::*;
 const COLLAPSED: f64 = 1e-12;
 const DEGENERATE: f64 = 1e-12;
 
-/// Bending energy of a hinge, the seed's form from Discrete Shells:
+/// Bending energy of a hinge, the lecture's form from Discrete Shells:
 ///
 /// E = k (θ − θ̄)² ‖ē‖/h̄ₑ = k (θ − θ̄)² · 3‖ē‖²/(Ā₀ + Ā₁),
 ///
@@ -26,7 +26,7 @@ const DEGENERATE: f64 = 1e-12;
 ///
 /// the SIGNED angle between the normals: 0 for a flat hinge, θ > 0 when the
 /// wings fold away from the side the normals point to (a ridge seen from
-/// that side), θ < 0 when they fold towards it. The seed's unsigned
+/// that side), θ < 0 when they fold towards it. The lecture's unsigned
 /// θ = atan2(‖n₀ × n₁‖, n₀·n₁) = |θ| has a derivative that is singular at an
 /// exactly flat hinge (|·| has a kink at 0) and cannot tell a hinge folded up
 /// from one folded down; the signed angle is smooth through flat, and the
@@ -90,7 +90,7 @@ const DEGENERATE: f64 = 1e-12;
 /// # Ok::<(), ergon::Error>(())
 /// ```
 ///
-/// Reference: the seed lecture; Grinspun, Hirani, Desbrun, Schröder,
+/// Reference: the lecture *Physics Based Animation*; Grinspun, Hirani, Desbrun, Schröder,
 /// "Discrete Shells" (SCA 2003); Tamstorf & Grinspun, "Discrete bending
 /// forces and their Jacobians" (Graphical Models 75(6), 2013).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,11 +1,11 @@
-//! Edge-length energy in the seed's form.
+//! Edge-length energy in the lecture's form.
 
 use crate::prelude::*;
 
 /// Below this fraction of the rest length an edge counts as collapsed.
 const COLLAPSED: f64 = 1e-12;
 
-/// Edge-length energy over 2 vertices, in the seed's form
+/// Edge-length energy over 2 vertices, in the lecture's form
 ///
 /// E = k (1 − ‖e‖/‖ē‖)² ‖ē‖,  e = x₁ − x₀,
 ///
@@ -47,7 +47,7 @@ const COLLAPSED: f64 = 1e-12;
 /// # Ok::<(), ergon::Error>(())
 /// ```
 ///
-/// Reference: the seed lecture ("distance constraint").
+/// Reference: the lecture *Physics Based Animation* ("distance constraint").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Distance {
     rest_length: f64,

@@ -8,7 +8,7 @@ use crate::prelude::*;
 /// ∂P_ij/∂F_kl = μ(δᵢₖδⱼₗ + δᵢₗδⱼₖ) + λ δᵢⱼδₖₗ (constant).
 ///
 /// Not rotation invariant: only valid for small displacements.
-/// Reference: the seed lecture ("Linear Cauchy" strain); any continuum
+/// Reference: the lecture *Physics Based Animation* ("Linear Cauchy" strain); any continuum
 /// mechanics text, e.g. Sifakis & Barbič, *FEM Simulation of 3D Deformable
 /// Solids* (SIGGRAPH course, 2012), §3.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,7 +2,7 @@
 
 use crate::prelude::*;
 
-/// Compressible Neo-Hookean, in the seed's invariant form
+/// Compressible Neo-Hookean, in the lecture's invariant form
 ///
 /// ψ = μ/2 (I₁ − ln I₃ − D) + λ/8 ln²(I₃),  I₁ = tr(FᵀF), I₃ = det(FᵀF),
 ///
@@ -12,7 +12,7 @@ use crate::prelude::*;
 ///
 /// Inverted or flat states (J ≤ 0) are inadmissible: ψ = +∞ there, and the
 /// closed-form P and tangent return zeros (as AD of the constant does).
-/// Reference: the seed lecture; Bonet & Wood, *Nonlinear Continuum Mechanics
+/// Reference: the lecture *Physics Based Animation*; Bonet & Wood, *Nonlinear Continuum Mechanics
 /// for Finite Element Analysis* (2008), §6.4.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeoHookean {

@@ -8,7 +8,7 @@ use crate::prelude::*;
 /// ∂P_ij/∂F_kl = δᵢₖ S_lj + μ(F_il F_kj + (FFᵀ)ᵢₖ δⱼₗ) + λ F_ij F_kl.
 ///
 /// Rotation invariant but softens and collapses under strong compression.
-/// Reference: the seed lecture; Sifakis & Barbič (2012), §3.3.
+/// Reference: the lecture *Physics Based Animation*; Sifakis & Barbič (2012), §3.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StVK {
     lame: Lame,

@@ -1,4 +1,4 @@
-//! A 1 m × 1 m cloth (the seed's discrete shells: Distance on every edge,
+//! A 1 m × 1 m cloth (the lecture's discrete shells: Distance on every edge,
 //! Area on every triangle, DihedralBending on every interior edge) pinned
 //! at two corners (the pins slide 0.2 m towards each other), falling from the horizontal and draping under gravity;
 //! variational implicit Euler at h = 1/60 s.

@@ -1,4 +1,4 @@
-//! The seed's particle-on-line (Baraff & Witkin, "Implicit methods: how to
+//! The lecture's particle-on-line (Baraff & Witkin, "Implicit methods: how to
 //! not blow up"): a penalty spring −ky holds a particle on the x-axis,
 //! m ẏ = −ky. Explicit Euler gives y⁺ = (1 − hk/m) y and blows up for
 //! h > 2m/k; implicit Euler gives y⁺ = y / (1 + hk/m) for every h.

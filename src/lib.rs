@@ -41,7 +41,7 @@
 //! | linear algebra | PSD projection, sparse Cholesky and PCG | [`linalg`] ([`projection`], [`linear_solver`]) |
 //! | minimize | Newton + line search on an objective, plain reports | [`solve`] ([`newton`], [`line_search`], [`report`]) |
 //! | integrate in time | variational implicit Euler, quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD | [`integrate`] ([`implicit_euler`], [`quasi_static`], [`linearized_implicit_euler`], [`explicit`], [`xpbd`]) |
-//! | look at it | ParaView/Blender frames, PNG snapshots | [`mesh`], [`render`] |
+//! | look at it | ParaView/Blender frames, PNG snapshots (feature `render`, on by default) | [`mesh`], `render` |
 //!
 //! The flat paths of earlier versions (`ergon::density`, `ergon::newton`, …) are re-exports of
 //! the modules in these folders.
@@ -49,6 +49,17 @@
 //! Energies know nothing of solvers, integrators know nothing of materials,
 //! and only the assembly knows the mesh. Every fallible function returns
 //! [`Result`] with the typed [`enum@Error`]; solver reports are plain structs.
+//!
+//! # Where the formulas come from
+//!
+//! ergon grew from the lecture *Physics Based Animation*, a slide presentation that walks the
+//! pipeline above (discretize the real world, initialize, pre step, measure deformation /
+//! change, penalize, time integration, post step) through distance, area and bending
+//! constraints, Lamé parameters from Young's modulus and Poisson's ratio, the linear, StVK,
+//! corotated and Neo-Hookean densities, explicit (forward Euler, midpoint, Runge–Kutta) vs
+//! implicit Euler, and (X)PBD. "The lecture's form" of an energy, in these docs, is the formula as
+//! written on those slides; a few older comments call the lecture "the seed". Each energy's
+//! docs also cite the paper or book the formula comes from.
 #![warn(missing_docs)]
 
 pub mod ad;
@@ -62,6 +73,7 @@ pub mod error;
 pub mod integrate;
 pub mod linalg;
 pub mod mesh;
+#[cfg(feature = "render")]
 pub mod render;
 pub mod solve;
 

@@ -1,5 +1,5 @@
 //! Explicit integrators, linearized implicit Euler and XPBD against the
-//! seed's particle-on-line, exact amplification matrices of the harmonic
+//! lecture's particle-on-line, exact amplification matrices of the harmonic
 //! oscillator, an independent re-derivation of a nonlinear spring chain,
 //! and conservation of momentum.
 
@@ -16,7 +16,7 @@ use ergon::xpbd::Xpbd;
 use ergon::System;
 use nalgebra::Matrix2;
 
-/// E = k/2 y²: the seed's penalty spring holding a particle on the x-axis.
+/// E = k/2 y²: the lecture's penalty spring holding a particle on the x-axis.
 struct LineSpring {
     k: f64,
 }
@@ -35,7 +35,7 @@ fn particle_on_line(m: f64, k: f64, y0: f64) -> System {
     sys
 }
 
-/// The seed (Baraff & Witkin): explicit Euler on m ẏ = −ky gives
+/// The lecture (Baraff & Witkin): explicit Euler on m ẏ = −ky gives
 /// y⁺ = (1 − hk/m) y exactly and diverges iff h > 2m/k; implicit Euler gives
 /// y⁺ = y / (1 + hk/m) and never diverges.
 #[test]

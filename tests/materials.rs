@@ -211,7 +211,7 @@ fn check_psi_formulas<const D: usize>(
     let id = SMatrix::<f64, D, D>::identity();
     let sigma = singular_values(f);
     let sum_sq = |v: &SMatrix<f64, D, D>| v.component_mul(v).sum();
-    // Linear: ε = ½(Fᵀ + F) − I (the seed's "linear Cauchy" strain).
+    // Linear: ε = ½(Fᵀ + F) − I (the lecture's "linear Cauchy" strain).
     let eps = (f + f.transpose()) * 0.5 - id;
     let linear = mu * sum_sq(&eps) + 0.5 * lambda * eps.trace().powi(2);
     // StVK: E = ½(FᵀF − I).
@@ -221,7 +221,7 @@ fn check_psi_formulas<const D: usize>(
     let dev: f64 = sigma.iter().map(|s| (s - 1.0).powi(2)).sum();
     let tr: f64 = sigma.iter().map(|s| s - 1.0).sum();
     let corotated = mu * dev + 0.5 * lambda * tr * tr;
-    // Neo-Hookean, the seed's invariant form.
+    // Neo-Hookean, the lecture's invariant form.
     let c = f.transpose() * f;
     let i1 = c.trace();
     let i3 = nalgebra::DMatrix::from_column_slice(D, D, c.as_slice()).determinant();

@@ -1,4 +1,4 @@
-//! Newton's method: quadratic convergence, the seed's particle-on-line,
+//! Newton's method: quadratic convergence, the lecture's particle-on-line,
 //! linear solvers and their fallbacks.
 
 mod common;
@@ -80,8 +80,8 @@ fn newton_converges_quadratically_near_the_solution() {
 }
 
 #[test]
-fn particle_on_line_overdamped_matches_the_seed_for_any_h() {
-    // The seed: y_{n+1} = y_n / (1 + h k / m) (first-order dynamics).
+fn particle_on_line_overdamped_matches_the_lecture_for_any_h() {
+    // The lecture: y_{n+1} = y_n / (1 + h k / m) (first-order dynamics).
     for h in [1e-3, 0.1, 1.0, 30.0, 1e4] {
         let (m, k) = (2.0, 50.0);
         let mut sys = System::new();

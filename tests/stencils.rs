@@ -532,7 +532,7 @@ fn bending_distinguishes_fold_direction() {
     assert!(close(s.rest_angle(), 0.6, 1e-13));
     let w = s.weight();
     // The same fold the other way has the same unsigned angle but
-    // C = −1.2, so energy k (2 · 0.6)² w; the seed's unsigned θ would say 0.
+    // C = −1.2, so energy k (2 · 0.6)² w; the lecture's unsigned θ would say 0.
     let other_way = fold(&flat_hinge(1.0, 1.0, 1.0), -0.6);
     assert!(close(s.energy(&other_way), 1.2 * 1.2 * w, 1e-13));
     assert!(s.energy(&rest).abs() < 1e-24);

@@ -19,46 +19,17 @@
 //! users write (nalgebra products that multiply by `T::one()`, folds from
 //! `T::zero()`) costs little, and small values keep user-code copies cheap.
 //!
-//! # Measurements
+//! # Cost
 //!
-//! `cargo bench --bench ad` (criterion, release; medians from
-//! `target/criterion/*/new/estimates.json`), one run on the 2-core
-//! development VM at load average ≈ 1; only same-run ratios mean
-//! something. ψ, P and ∂P/∂F at one 3D F, µs:
-//!
-//! | strategy | NeoHookean | StVK | Corotated |
-//! |---|---|---|---|
-//! | `num_dual::hessian`, `Dual2SVec64<9>` (the first implementation) | 4.23 | 8.16 | 87.4 |
-//! | 6 passes `HyperDualSVec64<3, 3>`, one per pair of columns of F | 2.49 | 4.14 | 51.0 |
-//! | 45 passes `HyperDual64`, one per unique Hessian entry | 2.44 | 4.24 | 26.3 |
-//! | 3 passes `DualVec<DualSVec64<9>, 3>` (forward over forward) | 3.64 | 8.97 | 104 |
-//! | 1 pass dense `SymDual2` (value + 9 + 45 packed; [`strategies`]) | 0.948 | 2.96 | 19.7 |
-//! | **tape (this module)** | **0.709** | **1.47** | **15.6** |
-//! | invariant space ([`crate::IsotropicDensity`], AD over I₁, I₂, J) | 0.106 | 0.178 | – |
-//! | hand-coded closed form | 0.067 | 0.090 | 0.456 |
-//!
-//! The dense symmetric dual does the least arithmetic per value, but each
-//! intermediate is 448 bytes and the copies generic user code makes
-//! (nalgebra products, folds) dominate it. The tape's values are 16 bytes
-//! and linear operations cost only bookkeeping, but that bookkeeping
-//! remains: valgrind (`callgrind`) counts ≈ 11.3 k instructions for
-//! Neo-Hookean's ψ, P and ∂P/∂F (≈ 4.4 k recording 38 operations, ≈ 6.6 k
-//! in the sweeps) against ≈ 1 k for the closed form. Tried and dropped:
-//! runtime-dispatched AVX2 kernels for the dense dual (≈ 13 % faster);
-//! forward-over-reverse sweeps (the gradient of every adjoint, K per node:
-//! 17.3 k instructions, branch-free but 50 % more work). Isotropic models
-//! written in invariants avoid the cost altogether: AD runs over three
-//! numbers and the chain rule to F is closed form.
-//!
-//! `Tet4` energy, gradient and Hessian, same run, µs: NeoHookean hand-coded
-//! 0.238, invariant space 0.271 (1.14×), tape through the `EnergyDensity`
-//! defaults (a ψ-only material) 0.869 (3.65×), AD over the 12 coordinates
-//! 2.36; StVK 0.258, 0.329 (1.27×), 1.65 (6.4×); Corotated 0.615, tape
-//! 16.1 (26×). Stencils (`stencil_energy_gradient_hessian` vs
-//! `num_dual::hessian`): a spring (K = 6) 0.315 µs vs 0.480 µs; a dihedral
-//! hinge (K = 12) 2.70 µs vs 13.3 µs. First derivatives: `first_piola` (3
-//! passes of `DualVec<3>`) 0.121 µs vs one pass of `DualSVec64<9>`
-//! 0.239 µs vs hand-coded 0.013 µs.
+//! The tape's values are 16 bytes and linear operations cost only
+//! bookkeeping, so it beats a dense second-order dual (whose every
+//! intermediate carries the full packed Hessian) on the copies generic user
+//! code makes. Isotropic models written in invariants
+//! ([`crate::IsotropicDensity`]) avoid most of the cost: AD runs over three
+//! numbers and the chain rule to F is closed form. The measured times and
+//! instruction counts of every strategy, hand-coded kernels included, are in
+//! `BENCHMARKS.md` ("AD strategies"; `cargo bench --bench ad --features
+//! ad-strategies`), not here, where they would go stale.
 
 use crate::density::EnergyDensity;
 use crate::math::{AssertDim, AssertSquare};
@@ -68,8 +39,12 @@ use num_dual::{gradient, Derivative, DualVec};
 
 mod elementary;
 mod scalar_traits;
+// The bench-only dense second-order dual (`benches/ad.rs`); compiled for the
+// unit tests too, which check it against num-dual.
+#[cfg(any(test, feature = "ad-strategies"))]
 #[doc(hidden)]
 pub mod strategies;
+#[cfg(any(test, feature = "ad-strategies"))]
 mod sym_dual2;
 mod tape;
 use tape::{Pass, TapeDual};

@@ -7,7 +7,7 @@
 
 use ergon::prelude::*;
 
-/// The seed's Neo-Hookean, μ/2 (I₁ − D) − μ ln J + λ/2 ln² J, +∞ for J ≤ 0.
+/// The lecture's Neo-Hookean, μ/2 (I₁ − D) − μ ln J + λ/2 ln² J, +∞ for J ≤ 0.
 pub struct NeoHookeanInv(pub Lame);
 
 impl IsotropicDensity for NeoHookeanInv {

@@ -32,7 +32,7 @@ impl Stencil<1, 3> for Anchor {
     }
 }
 
-/// E = k/2 y², holding a particle to the x axis in y (the seed's
+/// E = k/2 y², holding a particle to the x axis in y (the lecture's
 /// particle-on-line).
 #[derive(Debug, Clone, Copy)]
 pub struct LineSpring {
