@@ -259,88 +259,177 @@ fn assess(steps: &mut [TaylorStep], min_order: f64) -> Taylor {
     }
 }
 
+/// E, the provided g and H, and AD's g and H at the test point.
+struct AtPoint {
+    e0: f64,
+    g: DVector<f64>,
+    h: DMatrix<f64>,
+    g_ad: DVector<f64>,
+    h_ad: DMatrix<f64>,
+}
+
+/// The natural scales of the comparisons (see the module docs of `check`).
+struct Scales {
+    /// ℓ, the length scale of x.
+    l: f64,
+    g: f64,
+    h: f64,
+    e: f64,
+    /// ‖x‖∞ / ℓ (at least 1): the amplification of the rounding of x.
+    offset: f64,
+}
+
+/// Central finite differences at x, column by column.
+struct FiniteDifferences {
+    g: DVector<f64>,
+    h: DMatrix<f64>,
+    /// Whether coordinate i's column was measured (both steps admissible).
+    ok: Vec<bool>,
+}
+
+/// What the steps of a check have found so far.
+#[derive(Default)]
+struct Findings {
+    bad: FirstBad,
+    failures: Vec<String>,
+}
+
+/// Every check at x, in order: the point itself, the combined method,
+/// finite differences, the comparisons, the Taylor tests.
 fn measure(t: &dyn Target, x: &[f64], o: &Options, r: &mut Report) {
-    let n = t.dimension();
+    let Some(p) = evaluate_at_point(t, x, r) else {
+        return;
+    };
+    let s = scales(t, x, &p);
+    r.length_scale = s.l;
+    let mut found = Findings::default();
+    check_combined(t, x, o, &p, &s, r, &mut found);
+    let fd = finite_differences(t, x, o, s.l, &mut found);
+    compare(t, o, &p, &fd, &s, r, &mut found);
+    taylor_tests(t, x, o, &p, &s, r, &mut found);
+    r.failures = found.failures;
+    r.status = match found.bad.0 {
+        Some(status) => status,
+        None if r.failures.is_empty() => Status::Passed,
+        None => Status::Failed,
+    };
+}
+
+/// E, g and H (provided and AD) at x, or `None` with `r.status` set when x
+/// is inadmissible or something there is not finite.
+fn evaluate_at_point(t: &dyn Target, x: &[f64], r: &mut Report) -> Option<AtPoint> {
     let e0 = t.energy(x);
     r.energy = e0;
     if e0.is_nan() {
         r.status = Status::NaN("the energy E(x) at the test point is NaN".into());
-        return;
+        return None;
     }
     if e0 == f64::INFINITY {
         r.status = Status::Inadmissible;
-        return;
+        return None;
     }
     if e0 == f64::NEG_INFINITY {
         r.status = Status::Infinite("the energy E(x) at the test point is -inf".into());
-        return;
+        return None;
     }
     let g = t.gradient(x);
     let h = t.hessian(x);
     let (_, g_ad, h_ad) = t.ad(x);
     if let Some(status) = non_finite_at_point(t, &g, &h, &g_ad, &h_ad) {
         r.status = status;
-        return;
+        return None;
     }
+    Some(AtPoint {
+        e0,
+        g,
+        h,
+        g_ad,
+        h_ad,
+    })
+}
 
-    // Natural scales: the size of g, or of the gradient change over a
-    // deformation of size ℓ, whichever is larger (and so on).
+/// Natural scales: the size of g, or of the gradient change over a
+/// deformation of size ℓ, whichever is larger (and so on).
+fn scales(t: &dyn Target, x: &[f64], p: &AtPoint) -> Scales {
     let l = t.length_scale(x);
-    r.length_scale = l;
-    let g_norm = max_abs(g_ad.iter());
-    let h_norm = max_abs(h_ad.iter());
-    let g_scale = positive_or(g_norm.max(h_norm * l), e0.abs() / l);
-    let h_scale = positive_or(h_norm.max(g_norm / l), e0.abs() / (l * l));
-    let e_scale = e0.abs().max(g_scale * l);
-    // Coordinates far from the origin (relative to ℓ) carry an absolute
-    // rounding error ε‖x‖∞ that differences of them amplify by ‖x‖∞ / ℓ.
-    let offset = (max_abs(x.iter()) / l).max(1.0);
-
-    let mut bad = FirstBad::default();
-    let mut failures = Vec::new();
-
-    if let Some((name, e_c, g_c, h_c)) = t.combined(x) {
-        let parts = [
-            ("energy", (e_c - e0).abs() / e_scale),
-            ("gradient", max_abs((&g_c - &g).iter()) / g_scale),
-            ("Hessian", max_abs((&h_c - &h).iter()) / h_scale),
-        ];
-        let (part, worst) = parts.iter().copied().fold(("energy", 0.0), |a, b| {
-            if b.1 > a.1 || b.1.is_nan() {
-                b
-            } else {
-                a
-            }
-        });
-        r.combined = Some(worst);
-        bad.note(worst, || {
-            format!("`{name}` returns a non-finite {part} at the test point")
-        });
-        if worst.is_nan() || worst > o.ad_tolerance {
-            failures.push(format!(
-                "`{name}` disagrees with the separate methods: {part} differs by {worst:.3e} (relative) > {:.1e}",
-                o.ad_tolerance
-            ));
-        }
-        // Bit-identical to AD while the separate Hessian is not: the combined
-        // method is the AD default, and the hand-coded Hessian goes unused
-        // by everything that calls the combined method.
-        if h_c == h_ad && h != h_ad {
-            r.notes.push(format!(
-                "`{name}` is AD's while the separate Hessian is hand-coded: elements call `{name}`, \
-                 so they do not use the hand-coded Hessian; override `{name}` too"
-            ));
-        }
+    let g_norm = max_abs(p.g_ad.iter());
+    let h_norm = max_abs(p.h_ad.iter());
+    let g = positive_or(g_norm.max(h_norm * l), p.e0.abs() / l);
+    let h = positive_or(h_norm.max(g_norm / l), p.e0.abs() / (l * l));
+    Scales {
+        l,
+        g,
+        h,
+        e: p.e0.abs().max(g * l),
+        // Coordinates far from the origin (relative to ℓ) carry an absolute
+        // rounding error ε‖x‖∞ that differences of them amplify by ‖x‖∞ / ℓ.
+        offset: (max_abs(x.iter()) / l).max(1.0),
     }
+}
 
-    // Central finite differences: of E for the gradient, of the provided
-    // gradient for the Hessian (one column per coordinate).
+/// The combined method (if any) against the separate methods.
+fn check_combined(
+    t: &dyn Target,
+    x: &[f64],
+    o: &Options,
+    p: &AtPoint,
+    s: &Scales,
+    r: &mut Report,
+    found: &mut Findings,
+) {
+    let Some((name, e_c, g_c, h_c)) = t.combined(x) else {
+        return;
+    };
+    let parts = [
+        ("energy", (e_c - p.e0).abs() / s.e),
+        ("gradient", max_abs((&g_c - &p.g).iter()) / s.g),
+        ("Hessian", max_abs((&h_c - &p.h).iter()) / s.h),
+    ];
+    let (part, worst) = parts.iter().copied().fold(("energy", 0.0), |a, b| {
+        if b.1 > a.1 || b.1.is_nan() {
+            b
+        } else {
+            a
+        }
+    });
+    r.combined = Some(worst);
+    found.bad.note(worst, || {
+        format!("`{name}` returns a non-finite {part} at the test point")
+    });
+    if worst.is_nan() || worst > o.ad_tolerance {
+        found.failures.push(format!(
+            "`{name}` disagrees with the separate methods: {part} differs by {worst:.3e} (relative) > {:.1e}",
+            o.ad_tolerance
+        ));
+    }
+    // Bit-identical to AD while the separate Hessian is not: the combined
+    // method is the AD default, and the hand-coded Hessian goes unused
+    // by everything that calls the combined method.
+    if h_c == p.h_ad && p.h != p.h_ad {
+        r.notes.push(format!(
+            "`{name}` is AD's while the separate Hessian is hand-coded: elements call `{name}`, \
+             so they do not use the hand-coded Hessian; override `{name}` too"
+        ));
+    }
+}
+
+/// Central finite differences: of E for the gradient, of the provided
+/// gradient for the Hessian (one column per coordinate).
+fn finite_differences(
+    t: &dyn Target,
+    x: &[f64],
+    o: &Options,
+    l: f64,
+    found: &mut Findings,
+) -> FiniteDifferences {
+    let n = t.dimension();
     let step = o.fd_step * l;
     let mut xp = x.to_vec();
     let mut g_fd = DVector::from_element(n, f64::NAN);
     let mut h_fd = DMatrix::from_element(n, n, f64::NAN);
     let mut fd_ok = vec![true; n];
     let mut inadmissible = Vec::new();
+    let bad = &mut found.bad;
     for i in 0..n {
         let xi = x[i];
         xp[i] = xi + step;
@@ -384,12 +473,32 @@ fn measure(t: &dyn Target, x: &[f64], o: &Options, r: &mut Report) {
         h_fd.set_column(i, &((&gp - &gm) / (hp + hm)));
     }
     if !inadmissible.is_empty() {
-        failures.push(format!(
+        found.failures.push(format!(
             "finite differences with h = {step:.3e} leave the admissible set (E = +inf) along {}: pass a smaller fd_step",
             inadmissible.join(", ")
         ));
     }
+    FiniteDifferences {
+        g: g_fd,
+        h: h_fd,
+        ok: fd_ok,
+    }
+}
 
+/// The provided g and H against AD and finite differences, and H against
+/// its transpose: the worst entries into `r`, the failures into `found`.
+fn compare(
+    t: &dyn Target,
+    o: &Options,
+    p: &AtPoint,
+    fd: &FiniteDifferences,
+    s: &Scales,
+    r: &mut Report,
+    found: &mut Findings,
+) {
+    let n = t.dimension();
+    let (g, h, g_ad, h_ad) = (&p.g, &p.h, &p.g_ad, &p.h_ad);
+    let (g_fd, h_fd, fd_ok) = (&fd.g, &fd.h, &fd.ok);
     let fd_value = |v: f64, col: usize| fd_ok[col].then_some(v);
     let grad_entry = |i: usize| Entry {
         row: i,
@@ -422,28 +531,21 @@ fn measure(t: &dyn Target, x: &[f64], o: &Options, r: &mut Report) {
     let admissible = || (0..n).filter(|&i| fd_ok[i]).map(|i| (i, 0));
     let all_entries = || (0..n).flat_map(move |j| (0..n).map(move |i| (i, j)));
     let admissible_entries = || all_entries().filter(|&(_, j)| fd_ok[j]);
-    r.gradient.ad = discrepancy(worst_of(all(), |i, _| (g[i], g_ad[i]), g_scale), false);
-    r.gradient.fd = discrepancy(
-        worst_of(admissible(), |i, _| (g[i], g_fd[i]), g_scale),
-        false,
-    );
+    r.gradient.ad = discrepancy(worst_of(all(), |i, _| (g[i], g_ad[i]), s.g), false);
+    r.gradient.fd = discrepancy(worst_of(admissible(), |i, _| (g[i], g_fd[i]), s.g), false);
     r.hessian.ad = discrepancy(
-        worst_of(all_entries(), |i, j| (h[(i, j)], h_ad[(i, j)]), h_scale),
+        worst_of(all_entries(), |i, j| (h[(i, j)], h_ad[(i, j)]), s.h),
         true,
     );
     r.hessian.fd = discrepancy(
-        worst_of(
-            admissible_entries(),
-            |i, j| (h[(i, j)], h_fd[(i, j)]),
-            h_scale,
-        ),
+        worst_of(admissible_entries(), |i, j| (h[(i, j)], h_fd[(i, j)]), s.h),
         true,
     );
     r.hessian_asymmetry = discrepancy(
         worst_of(
             all_entries().filter(|&(i, j)| i < j),
             |i, j| (h[(i, j)], h[(j, i)]),
-            h_scale,
+            s.h,
         ),
         true,
     );
@@ -462,18 +564,31 @@ fn measure(t: &dyn Target, x: &[f64], o: &Options, r: &mut Report) {
             continue;
         }
         match (d.error, &d.worst) {
-            (Some(e), Some(w)) => failures.push(format!(
+            (Some(e), Some(w)) => found.failures.push(format!(
                 "{label}: max relative error {e:.3e} > {tol:.1e} at {w}"
             )),
-            (Some(e), None) => failures.push(format!("{label}: {e:.3e} > {tol:.1e}")),
-            (None, _) => failures.push(format!("{label}: not measured")),
+            (Some(e), None) => found.failures.push(format!("{label}: {e:.3e} > {tol:.1e}")),
+            (None, _) => found.failures.push(format!("{label}: not measured")),
         }
     }
+}
 
-    // Taylor tests along d.
-    let d = direction(o, n, l);
+/// Taylor tests along d: the remainders of E (gradient) and of g (Hessian)
+/// at the steps `o.epsilons`, and their observed orders.
+fn taylor_tests(
+    t: &dyn Target,
+    x: &[f64],
+    o: &Options,
+    p: &AtPoint,
+    s: &Scales,
+    r: &mut Report,
+    found: &mut Findings,
+) {
+    let n = t.dimension();
+    let (e0, g) = (p.e0, &p.g);
+    let d = direction(o, n, s.l);
     let gd = g.dot(&d);
-    let hd = &h * &d;
+    let hd = &p.h * &d;
     let (g_norm2, hd_norm2) = (g.norm(), hd.norm());
     let sqrt_n = (n as f64).sqrt();
     let mut energy_steps = Vec::with_capacity(o.epsilons.len());
@@ -487,21 +602,23 @@ fn measure(t: &dyn Target, x: &[f64], o: &Options, r: &mut Report) {
         let (mut re, mut rg) = (f64::INFINITY, f64::INFINITY);
         let (mut re_noise, mut rg_noise) = (0.0, 0.0);
         if e1 != f64::INFINITY {
-            bad.note(e1, || format!("the energy is {e1} {}", at()));
+            found
+                .bad
+                .note(e1, || format!("the energy is {e1} {}", at()));
             re = (e1 - e0 - eps * gd).abs();
-            re_noise = f64::EPSILON * (e1.abs() + e0.abs() + (eps * gd).abs() + offset * e_scale);
+            re_noise = f64::EPSILON * (e1.abs() + e0.abs() + (eps * gd).abs() + s.offset * s.e);
             let g1 = t.gradient(xe.as_slice());
             if let Some(k) = g1.iter().position(|v| !v.is_finite()) {
-                bad.note(g1[k], || {
+                found.bad.note(g1[k], || {
                     format!("the provided {} is {} {}", t.gradient_name(k), g1[k], at())
                 });
             }
             let mut res = g1.clone();
-            res -= &g;
+            res -= g;
             res.axpy(-eps, &hd, 1.0);
             rg = res.norm();
             rg_noise =
-                f64::EPSILON * (g1.norm() + g_norm2 + eps * hd_norm2 + offset * sqrt_n * g_scale);
+                f64::EPSILON * (g1.norm() + g_norm2 + eps * hd_norm2 + s.offset * sqrt_n * s.g);
         }
         let step = |remainder: f64, noise: f64| TaylorStep {
             epsilon: eps,
@@ -529,16 +646,9 @@ fn measure(t: &dyn Target, x: &[f64], o: &Options, r: &mut Report) {
                 Some(order) => format!("observed order {order:.2} < {}", o.min_order),
                 None => taylor.note.clone().unwrap_or_default(),
             };
-            failures.push(format!("{label}: {what}"));
+            found.failures.push(format!("{label}: {what}"));
         }
     }
-
-    r.failures = failures;
-    r.status = match bad.0 {
-        Some(status) => status,
-        None if r.failures.is_empty() => Status::Passed,
-        None => Status::Failed,
-    };
 }
 
 /// The first non-finite entry of the provided or AD derivatives at x.

@@ -198,6 +198,46 @@ const TETRAHEDRON: u64 = 4;
 /// ```
 pub fn parse_msh(src: &str) -> Result<Msh, ParseError> {
     let mut lines = Lines::new(src, Format::Msh, None);
+    let v4 = mesh_format(&mut lines)?;
+    let mut msh = Msh::default();
+    let mut tag_index: HashMap<u64, usize> = HashMap::new();
+    let (mut have_nodes, mut have_elements) = (false, false);
+    while let Some(line) = lines.next_line() {
+        match line {
+            "$Nodes" => {
+                first_section(&lines, &mut have_nodes, "$Nodes")?;
+                nodes_section(&mut lines, v4, src.len(), &mut msh, &mut tag_index)?;
+            }
+            "$Elements" => {
+                first_section(&lines, &mut have_elements, "$Elements")?;
+                elements_section(&mut lines, v4, &mut msh, &tag_index)?;
+            }
+            "$MeshFormat" => {
+                return Err(lines.error(ParseErrorKind::DuplicateSection("$MeshFormat")))
+            }
+            other if other.starts_with('$') && !other.starts_with("$End") => {
+                skip_section(&mut lines, other)?;
+            }
+            other => {
+                return Err(lines.error(ParseErrorKind::UnexpectedToken {
+                    expected: "a section header `$...`".into(),
+                    found: quote(other),
+                }))
+            }
+        }
+    }
+    if !have_nodes {
+        return Err(lines.error(ParseErrorKind::MissingSection("$Nodes")));
+    }
+    if !have_elements {
+        return Err(lines.error(ParseErrorKind::MissingSection("$Elements")));
+    }
+    Ok(msh)
+}
+
+/// The `$MeshFormat` section that opens the file: whether it is version 4.1
+/// (`true`) or 2.x (`false`), ASCII.
+fn mesh_format(lines: &mut Lines<'_>) -> Result<bool, ParseError> {
     let first = lines
         .next_line()
         .ok_or_else(|| ParseError::new(Format::Msh, 1, ParseErrorKind::Empty))?;
@@ -208,7 +248,7 @@ pub fn parse_msh(src: &str) -> Result<Msh, ParseError> {
         }));
     }
     let header = lines.expect_line("version line")?;
-    let [version, file_type, _data_size] = lines.fields::<3>(header)?;
+    let [version, file_type, data_size] = lines.fields::<3>(header)?;
     let v4 = match version {
         "2" | "2.0" | "2.1" | "2.2" => false,
         "4.1" => true,
@@ -233,69 +273,62 @@ pub fn parse_msh(src: &str) -> Result<Msh, ParseError> {
             }))
         }
     }
-    lines.count(_data_size)?;
-    expect_end(&mut lines, "$EndMeshFormat")?;
+    lines.count(data_size)?;
+    expect_end(lines, "$EndMeshFormat")?;
+    Ok(v4)
+}
 
-    let mut msh = Msh::default();
-    let mut tag_index: HashMap<u64, usize> = HashMap::new();
-    let (mut have_nodes, mut have_elements) = (false, false);
-    while let Some(line) = lines.next_line() {
-        match line {
-            "$Nodes" => {
-                if have_nodes {
-                    return Err(lines.error(ParseErrorKind::DuplicateSection("$Nodes")));
-                }
-                have_nodes = true;
-                if v4 {
-                    nodes_v4(&mut lines, src.len(), &mut msh, &mut tag_index)?;
-                } else {
-                    nodes_v2(&mut lines, src.len(), &mut msh, &mut tag_index)?;
-                }
-                expect_end(&mut lines, "$EndNodes")?;
-            }
-            "$Elements" => {
-                if have_elements {
-                    return Err(lines.error(ParseErrorKind::DuplicateSection("$Elements")));
-                }
-                have_elements = true;
-                if v4 {
-                    elements_v4(&mut lines, &mut msh, &tag_index)?;
-                } else {
-                    elements_v2(&mut lines, &mut msh, &tag_index)?;
-                }
-                expect_end(&mut lines, "$EndElements")?;
-            }
-            "$MeshFormat" => {
-                return Err(lines.error(ParseErrorKind::DuplicateSection("$MeshFormat")))
-            }
-            other if other.starts_with('$') && !other.starts_with("$End") => {
-                // Any other section: skip to its end marker.
-                let end = format!("$End{}", &other[1..]);
-                loop {
-                    match lines.next_line() {
-                        Some(l) if l == end => break,
-                        Some(_) => {}
-                        None => {
-                            return Err(lines.error(ParseErrorKind::UnexpectedEof { expected: end }))
-                        }
-                    }
-                }
-            }
-            other => {
-                return Err(lines.error(ParseErrorKind::UnexpectedToken {
-                    expected: "a section header `$...`".into(),
-                    found: quote(other),
-                }))
-            }
+/// Marks the section `name` as read; an error if it already was.
+fn first_section(lines: &Lines<'_>, seen: &mut bool, name: &'static str) -> Result<(), ParseError> {
+    if *seen {
+        return Err(lines.error(ParseErrorKind::DuplicateSection(name)));
+    }
+    *seen = true;
+    Ok(())
+}
+
+/// `$Nodes` … `$EndNodes`, after its header line.
+fn nodes_section(
+    lines: &mut Lines<'_>,
+    v4: bool,
+    src_len: usize,
+    msh: &mut Msh,
+    tag_index: &mut HashMap<u64, usize>,
+) -> Result<(), ParseError> {
+    if v4 {
+        nodes_v4(lines, src_len, msh, tag_index)?;
+    } else {
+        nodes_v2(lines, src_len, msh, tag_index)?;
+    }
+    expect_end(lines, "$EndNodes")
+}
+
+/// `$Elements` … `$EndElements`, after its header line.
+fn elements_section(
+    lines: &mut Lines<'_>,
+    v4: bool,
+    msh: &mut Msh,
+    tag_index: &HashMap<u64, usize>,
+) -> Result<(), ParseError> {
+    if v4 {
+        elements_v4(lines, msh, tag_index)?;
+    } else {
+        elements_v2(lines, msh, tag_index)?;
+    }
+    expect_end(lines, "$EndElements")
+}
+
+/// Any other section (`$PhysicalNames`, `$Entities`, …): skipped to its end
+/// marker.
+fn skip_section(lines: &mut Lines<'_>, header: &str) -> Result<(), ParseError> {
+    let end = format!("$End{}", &header[1..]);
+    loop {
+        match lines.next_line() {
+            Some(l) if l == end => return Ok(()),
+            Some(_) => {}
+            None => return Err(lines.error(ParseErrorKind::UnexpectedEof { expected: end })),
         }
     }
-    if !have_nodes {
-        return Err(lines.error(ParseErrorKind::MissingSection("$Nodes")));
-    }
-    if !have_elements {
-        return Err(lines.error(ParseErrorKind::MissingSection("$Elements")));
-    }
-    Ok(msh)
 }
 
 /// Reads a Gmsh `.msh` file (ASCII v2 or v4.1); see [`parse_msh`].
