@@ -12,7 +12,7 @@
 //!    hand-coded speed with no hand-coded derivative.
 //! 3. Optionally override `first_piola` and `tangent` with closed forms for
 //!    speed, and test them against `ergon::ad::first_piola` and
-//!    `ergon::ad::tangent` (see `tests/materials.rs`). With a hand-coded
+//!    `ergon::ad::tangent` (see `tests/suite/materials.rs`). With a hand-coded
 //!    `tangent`, also override `psi_stress_tangent` (what elements call;
 //!    its default is one AD pass).
 //! 4. Register it: inside ergon, add `mod my_material;` and

@@ -1,7 +1,7 @@
 //! The built-in energy library: one file per energy.
 //!
 //! Each file is written exactly as a user would write their own energy: it
-//! imports only `crate::prelude::*` (the public prelude; `tests/public_api.rs`
+//! imports only `crate::prelude::*` (the public prelude; `tests/suite/public_api.rs`
 //! compiles every file against `ergon::prelude` to keep it so). Copy
 //! `TEMPLATE.rs` to start a new one.
 //!

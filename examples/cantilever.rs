@@ -27,7 +27,7 @@ const YOUNG: f64 = 5e8;
 const RHO: f64 = 1000.0;
 const G: f64 = 9.81;
 /// Cubes through the thickness (linear tets lock in bending: the measured
-/// ratio is ≈ 0.83 at 4, see tests/quasi_static.rs).
+/// ratio is ≈ 0.83 at 4, see tests/suite/quasi_static.rs).
 const K: usize = 4;
 
 /// The clamped beam (lifted to z = 1 for the pictures) and its tip vertices.

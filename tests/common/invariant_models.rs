@@ -1,7 +1,7 @@
 //! Built-in energies rewritten as `IsotropicDensity`s (the same ψ as
 //! `energies::NeoHookean` and `energies::StVK`), and the linear-elastic
-//! tangent they must reduce to at rest; shared by tests/isotropic.rs,
-//! tests/materials.rs and the `ad` and `elements` benches (mounted with
+//! tangent they must reduce to at rest; shared by tests/suite/isotropic.rs,
+//! tests/suite/materials.rs and the `ad` and `elements` benches (mounted with
 //! `#[path]`).
 #![allow(dead_code)]
 

@@ -1,6 +1,12 @@
-//! Test-local stencils and helpers (to be replaced by the built-in
-//! stencils once they are merged).
+//! Helpers shared by the test suite (`crate::common`): stencils that
+//! implement only `energy`, so that the tests using them run the `Stencil`
+//! AD defaults (the built-ins in `energies/` are hand-coded), and a smooth
+//! test deformation. The submodules hold the proptest strategies for F and
+//! the invariant-space models (the latter also mounted by the benches).
 #![allow(dead_code)]
+
+pub mod deformation;
+pub mod invariant_models;
 
 use ergon::prelude::*;
 

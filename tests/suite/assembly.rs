@@ -4,9 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-mod common;
-
-use common::{deform, Anchor, Spring};
+use crate::common::{deform, Anchor, Spring};
 use ergon::assembly::Assembly;
 use ergon::energies::NeoHookean;
 use ergon::mesh::tet_box;

@@ -2,36 +2,47 @@
 //! prelude only, exactly as a user's own material would.
 //!
 //! The energy files say `use crate::prelude::*;`: mounted here with `#[path]`,
-//! `crate` is this test crate, whose `prelude` module re-exports
-//! `ergon::prelude`. If a built-in ever reached for a crate-private item, this
+//! `crate` is the test suite, whose `prelude` module (tests/suite/main.rs)
+//! re-exports `ergon::prelude`. If a built-in ever reached for a crate-private item, this
 //! test would stop compiling. Each mounted copy is then exercised once and
 //! compared with the crate's own copy (same source, so results must agree to
-//! the last bit) and with AD; `TEMPLATE.rs` is mounted as a working
-//! `MyMaterial` and checked like a built-in.
+//! the last bit) and with AD (materials) or with `ergon::check` (the seven
+//! stencils); `TEMPLATE.rs` is mounted as a working `MyMaterial` and checked
+//! like a built-in.
 
-mod prelude {
-    pub use ergon::prelude::*;
-}
-
-#[path = "../energies/arap.rs"]
+#[path = "../../energies/anchor.rs"]
+mod anchor;
+#[path = "../../energies/arap.rs"]
 mod arap;
-#[path = "../energies/corotated.rs"]
+#[path = "../../energies/area.rs"]
+mod area;
+#[path = "../../energies/dihedral_bending.rs"]
+mod dihedral_bending;
+#[path = "../../energies/distance.rs"]
+mod distance;
+#[path = "../../energies/half_space_barrier.rs"]
+mod half_space_barrier;
+#[path = "../../energies/spring.rs"]
+mod spring;
+#[path = "../../energies/volume_preservation.rs"]
+mod volume_preservation;
+#[path = "../../energies/corotated.rs"]
 mod corotated;
-#[path = "../energies/linear_elastic.rs"]
+#[path = "../../energies/linear_elastic.rs"]
 mod linear_elastic;
-#[path = "../energies/mooney_rivlin.rs"]
+#[path = "../../energies/mooney_rivlin.rs"]
 mod mooney_rivlin;
-#[path = "../energies/neo_hookean.rs"]
+#[path = "../../energies/neo_hookean.rs"]
 mod neo_hookean;
-#[path = "../energies/stable_neo_hookean.rs"]
+#[path = "../../energies/stable_neo_hookean.rs"]
 mod stable_neo_hookean;
-#[path = "../energies/stvk.rs"]
+#[path = "../../energies/stvk.rs"]
 mod stvk;
-#[path = "../energies/TEMPLATE.rs"]
+#[path = "../../energies/TEMPLATE.rs"]
 mod template;
 
-use ergon::{ad, energies};
-use prelude::*;
+use ergon::{ad, check, energies};
+use crate::prelude::*;
 
 fn lame() -> Lame {
     Lame::from_young_poisson(1e4, 0.3).unwrap()
@@ -102,6 +113,106 @@ fn every_builtin_compiles_against_the_public_prelude() {
     assert!(matches!(
         stable_neo_hookean::StableNeoHookean::new(Lame::new(1.0, -2.0 / 3.0).unwrap()),
         Err(Error::InvalidParameter { name: "lambda", .. })
+    ));
+}
+
+/// The mounted stencil `a` and the crate's `b` give identical E, g and H at
+/// `x`, and the copy's hand-coded derivatives pass `ergon::check`.
+fn same_stencil<A: Stencil<N, K>, B: Stencil<N, K>, const N: usize, const K: usize>(
+    name: &str,
+    a: &A,
+    b: &B,
+    x: &[Vector3<f64>; N],
+) {
+    assert_eq!(a.energy(x), b.energy(x), "{name}: energy");
+    assert_eq!(a.gradient(x), b.gradient(x), "{name}: gradient");
+    assert_eq!(a.hessian(x), b.hessian(x), "{name}: Hessian");
+    assert_eq!(
+        a.energy_gradient_hessian(x),
+        b.energy_gradient_hessian(x),
+        "{name}: energy_gradient_hessian"
+    );
+    assert!(a.energy(x) > 0.0, "{name}: the test point is not a rest state");
+    let report = check::stencil(a, x);
+    assert!(report.passed(), "{name}: {report}");
+}
+
+fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
+    Vector3::new(x, y, z)
+}
+
+#[test]
+fn every_builtin_stencil_compiles_against_the_public_prelude() {
+    let edge = [v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0)];
+    let stretched = [v(0.1, 0.0, 0.05), v(1.2, 0.1, 0.0)];
+    same_stencil(
+        "Distance",
+        &distance::Distance::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
+        &energies::Distance::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
+        &stretched,
+    );
+    same_stencil(
+        "Spring",
+        &spring::Spring::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
+        &energies::Spring::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
+        &stretched,
+    );
+    let tri = [v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)];
+    let tri_x = [v(0.05, 0.0, 0.0), v(1.1, 0.1, 0.0), v(0.0, 0.9, 0.1)];
+    same_stencil(
+        "Area",
+        &area::Area::new(&tri).unwrap(),
+        &energies::Area::new(&tri).unwrap(),
+        &tri_x,
+    );
+    let hinge = [
+        v(0.0, 0.0, 0.0),
+        v(1.0, 0.0, 0.0),
+        v(0.3, 0.8, 0.0),
+        v(0.6, -1.2, 0.0),
+    ];
+    let folded = [hinge[0], hinge[1], hinge[2], v(0.6, -1.1, -0.4)];
+    same_stencil(
+        "DihedralBending",
+        &dihedral_bending::DihedralBending::new(&hinge).unwrap(),
+        &energies::DihedralBending::new(&hinge).unwrap(),
+        &folded,
+    );
+    let tet = [
+        v(0.0, 0.0, 0.0),
+        v(1.0, 0.0, 0.0),
+        v(0.0, 1.0, 0.0),
+        v(0.0, 0.0, 1.0),
+    ];
+    let tet_x = [tet[0], tet[1], tet[2], v(0.1, 0.0, 1.3)];
+    same_stencil(
+        "VolumePreservation",
+        &volume_preservation::VolumePreservation::new(&tet).unwrap(),
+        &energies::VolumePreservation::new(&tet).unwrap(),
+        &tet_x,
+    );
+    let p = v(0.2, -0.1, 0.3);
+    same_stencil(
+        "Anchor",
+        &anchor::Anchor::new(p).unwrap(),
+        &energies::Anchor::new(p).unwrap(),
+        &[v(0.5, 0.1, 0.2)],
+    );
+    let n = v(0.0, 0.0, 1.0);
+    same_stencil(
+        "HalfSpaceBarrier",
+        &half_space_barrier::HalfSpaceBarrier::new(n, 0.0, 0.1).unwrap(),
+        &energies::HalfSpaceBarrier::new(n, 0.0, 0.1).unwrap(),
+        &[v(0.3, 0.2, 0.04)],
+    );
+    // The mounted copies keep their typed errors.
+    assert!(matches!(
+        distance::Distance::new(&[edge[0], edge[0]]),
+        Err(Error::Degenerate(_))
+    ));
+    assert!(matches!(
+        anchor::Anchor::new(p).unwrap().with_stiffness(-1.0),
+        Err(Error::InvalidParameter { .. })
     ));
 }
 

@@ -1,9 +1,7 @@
 //! Newton's method: quadratic convergence, the lecture's particle-on-line,
 //! linear solvers and their fallbacks.
 
-mod common;
-
-use common::{deform, LineSpring};
+use crate::common::{deform, LineSpring};
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::{Dynamics, ImplicitEuler};
 use ergon::integrator::Integrator;

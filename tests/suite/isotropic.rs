@@ -11,12 +11,8 @@ use ergon::energies::{NeoHookean, StVK};
 use ergon::prelude::*;
 use proptest::prelude::*;
 
-#[path = "common/deformation.rs"]
-mod deformation;
-use deformation::{deformation2, deformation3};
-#[path = "common/invariant_models.rs"]
-mod invariant_models;
-use invariant_models::{linear_tangent, NeoHookeanInv, StVKInv};
+use crate::common::deformation::{deformation2, deformation3};
+use crate::common::invariant_models::{linear_tangent, NeoHookeanInv, StVKInv};
 
 fn lame() -> Lame {
     Lame::from_young_poisson(2.5e3, 0.37).expect("valid")
@@ -250,7 +246,7 @@ proptest! {
         let mut g3 = Matrix3::identity();
         g3.fixed_view_mut::<2, 2>(0, 0).copy_from(&g);
         close(&[m.psi(&g)], &[mooney_rivlin_reference(&g3)], 1e-12, scale)?;
-        let r = deformation::rotation3_about(Vector3::new(0.2, -1.0, 0.4), 1.3);
+        let r = crate::common::deformation::rotation3_about(Vector3::new(0.2, -1.0, 0.4), 1.3);
         close(&[m.psi(&(r * f))], &[m.psi(&f)], 1e-12, scale)?;
     }
 }

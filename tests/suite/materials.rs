@@ -19,12 +19,10 @@ use ergon::prelude::*;
 use nalgebra::Rotation2;
 use proptest::prelude::*;
 
-#[path = "common/deformation.rs"]
-mod deformation;
-use deformation::{deformation2, deformation3, rotation2, rotation3, rotation3_about};
-#[path = "common/invariant_models.rs"]
-mod invariant_models;
-use invariant_models::linear_tangent;
+use crate::common::deformation::{
+    deformation2, deformation3, rotation2, rotation3, rotation3_about,
+};
+use crate::common::invariant_models::linear_tangent;
 
 // ---------------------------------------------------------------------------
 // Helpers

@@ -1,9 +1,7 @@
 //! Implicit Euler: conservation in free flight, the discrete parabola under
 //! gravity, robustness at large steps, Dirichlet and barrier terms.
 
-mod common;
-
-use common::{deform, GroundBarrier};
+use crate::common::{deform, GroundBarrier};
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;
