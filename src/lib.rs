@@ -46,6 +46,39 @@
 //! The flat paths of earlier versions (`ergon::density`, `ergon::newton`, …) are re-exports of
 //! the modules in these folders.
 //!
+//! # Layers: which folder may use which
+//!
+//! A folder's code may name (`use crate::…` or a `crate::…` path) only itself, the folders
+//! in its row, [`error`] (every module returns [`enum@Error`]) and the element-free math
+//! [`math`] and [`scalar`]. Folders in one row are one layer and may use each other: the
+//! energy traits' default derivatives are AD, and AD is generic over the traits. An entry
+//! `energy::constraint` allows that one module of a folder. `crate::prelude` counts as the
+//! modules it re-exports. Unit-test modules (`#[cfg(test)] mod tests`) are exempt;
+//! lib.rs (the re-exports) and error.rs (which wraps [`mesh::ParseError`]) are outside the
+//! table. `tests/suite/layers.rs` reads this table, fails when a file crosses it or the
+//! folder graph gets a cycle, and prints the graph: `cargo test --test suite layers --
+//! --nocapture`.
+//!
+//! | folder | may use |
+//! |---|---|
+//! | `linalg` | – |
+//! | `mesh` | – |
+//! | `ad`, `energy` | `linalg` |
+//! | `energies` | `prelude` only: a built-in is written exactly like a user's material |
+//! | `element` | `ad`, `energy`, `linalg` |
+//! | `assemble` | `ad`, `element`, `energy`, `linalg`, `mesh` |
+//! | `solve` | `linalg` |
+//! | `integrate` | `assemble`, `energy::constraint`, `energy::stencil`, `linalg`, `solve` |
+//! | `check` | `ad`, `element`, `energy`, `linalg` |
+//! | `render` | `mesh` |
+//! | `contact` | `ad`, `assemble`, `element`, `energy`, `linalg`, `mesh` |
+//! | `mpm` | `ad`, `element`, `energy`, `integrate`, `linalg`, `mesh`, `solve` |
+//!
+//! So energies and the energy traits see nothing of meshes, assembly, solvers or time
+//! integration; integrators see no material (no `energies`, no `element`, no density);
+//! mesh I/O and linear algebra see nothing above them. The `contact` and `mpm` rows are
+//! written ahead of those stages; any other new folder needs a row here, or the check fails.
+//!
 //! Energies know nothing of solvers, integrators know nothing of materials,
 //! and only the assembly knows the mesh. Every fallible function returns
 //! [`Result`] with the typed [`enum@Error`]; solver reports are plain structs.

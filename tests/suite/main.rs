@@ -33,6 +33,7 @@ mod elements;
 mod implicit_euler;
 mod integrators;
 mod isotropic;
+mod layers;
 mod materials;
 mod mesh_io;
 mod newton;
