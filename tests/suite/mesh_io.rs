@@ -11,6 +11,8 @@ use ergon::mesh::{
 use ergon::Error;
 use nalgebra::{Matrix3, Vector2, Vector3};
 use proptest::prelude::*;
+use std::cell::{Cell, RefCell};
+use std::panic::Location;
 use std::path::{Path, PathBuf};
 
 // ---------------------------------------------------------------- helpers
@@ -80,14 +82,92 @@ fn scratch(test: &str) -> PathBuf {
     dir
 }
 
-#[track_caller]
-fn assert_error(
-    result: Result<impl std::fmt::Debug, ParseError>,
-    line: usize,
-    kind: ParseErrorKind,
-) {
-    let e = result.expect_err("malformed input was accepted");
-    assert_eq!((e.line, &e.kind), (line, &kind), "{e}");
+/// The malformed-input cases of one test, checked one by one: every case
+/// that does not give its expected error is collected, and `finish` reports
+/// them all (each with its line in this file), so that one wrong case does
+/// not hide the others.
+struct Cases {
+    test: &'static str,
+    count: Cell<usize>,
+    failures: RefCell<Vec<String>>,
+}
+
+impl Cases {
+    fn new(test: &'static str) -> Self {
+        Cases {
+            test,
+            count: Cell::new(0),
+            failures: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// Expects the error `kind` at `line`.
+    #[track_caller]
+    fn expect(
+        &self,
+        result: Result<impl std::fmt::Debug, ParseError>,
+        line: usize,
+        kind: ParseErrorKind,
+    ) {
+        self.check(result, None, line, kind, Location::caller());
+    }
+
+    /// Expects the error `kind` at `line` of a file in `format`.
+    #[track_caller]
+    fn expect_in(
+        &self,
+        result: Result<impl std::fmt::Debug, ParseError>,
+        format: Format,
+        line: usize,
+        kind: ParseErrorKind,
+    ) {
+        self.check(result, Some(format), line, kind, Location::caller());
+    }
+
+    fn check(
+        &self,
+        result: Result<impl std::fmt::Debug, ParseError>,
+        format: Option<Format>,
+        line: usize,
+        kind: ParseErrorKind,
+        at: &Location<'_>,
+    ) {
+        self.count.set(self.count.get() + 1);
+        let want = format!("{format:?} line {line}: {kind:?}");
+        let failure = match result {
+            Ok(_) => Some("malformed input was accepted".to_string()),
+            Err(e)
+                if (e.line, &e.kind) != (line, &kind)
+                    || format.as_ref().is_some_and(|f| *f != e.format) =>
+            {
+                Some(format!(
+                    "got {:?} line {}: {:?} ({e})",
+                    e.format, e.line, e.kind
+                ))
+            }
+            Err(_) => None,
+        };
+        if let Some(f) = failure {
+            self.failures.borrow_mut().push(format!(
+                "{}:{}: expected {want}; {f}",
+                at.file(),
+                at.line()
+            ));
+        }
+    }
+
+    /// Panics with every failed case, if any.
+    fn finish(self) {
+        let failures = self.failures.into_inner();
+        assert!(
+            failures.is_empty(),
+            "{}: {} of {} cases failed:\n{}",
+            self.test,
+            failures.len(),
+            self.count.get(),
+            failures.join("\n")
+        );
+    }
 }
 
 /// The whitespace-separated values of the `<DataArray Name="name">` of a
@@ -653,18 +733,19 @@ fn msh_maps_tags_and_skips_other_elements() {
 
 #[test]
 fn malformed_msh_v2() {
+    let cases = Cases::new("malformed_msh_v2");
     use ParseErrorKind::*;
-    assert_error(parse_msh(""), 1, Empty);
-    assert_error(parse_msh("\n  \n"), 1, Empty);
+    cases.expect(parse_msh(""), 1, Empty);
+    cases.expect(parse_msh("\n  \n"), 1, Empty);
     // Truncated: between records, inside a record, before an end marker.
-    assert_error(
+    cases.expect(
         parse_msh(&head(MSH_V2, 8)),
         9,
         UnexpectedEof {
             expected: "nodes".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&format!("{}3 0 1", head(MSH_V2, 7))),
         8,
         WrongFieldCount {
@@ -672,14 +753,14 @@ fn malformed_msh_v2() {
             found: 3,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&head(MSH_V2, 14)),
         15,
         UnexpectedEof {
             expected: "$EndElements".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&head(MSH_V2, 2)),
         3,
         UnexpectedEof {
@@ -687,7 +768,7 @@ fn malformed_msh_v2() {
         },
     );
     // Wrong counts, both ways.
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 5, Some("5"))),
         10,
         CountMismatch {
@@ -696,7 +777,7 @@ fn malformed_msh_v2() {
             found: 4,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 5, Some("2"))),
         8,
         CountMismatch {
@@ -705,7 +786,7 @@ fn malformed_msh_v2() {
             found: 4,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 12, Some("3"))),
         15,
         CountMismatch {
@@ -715,25 +796,25 @@ fn malformed_msh_v2() {
         },
     );
     // Out-of-range (undefined) node tag, duplicate tag.
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 13, Some("1 4 2 0 1 1 2 3 11"))),
         13,
         UnknownNodeTag { tag: 11 },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 8, Some("2 0 1 0"))),
         8,
         DuplicateNodeTag { tag: 2 },
     );
     // NaN / infinite coordinates.
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 7, Some("2 NaN 0 0"))),
         7,
         NonFinite {
             found: "NaN".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 7, Some("2 1 1e999 0"))),
         7,
         NonFinite {
@@ -741,12 +822,12 @@ fn malformed_msh_v2() {
         },
     );
     // Unknown element type; known but wrong node count.
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 14, Some("2 200 2 0 1 1 2 3"))),
         14,
         UnknownElementType(200),
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 13, Some("1 4 2 0 1 1 2 3"))),
         13,
         WrongFieldCount {
@@ -754,7 +835,7 @@ fn malformed_msh_v2() {
             found: 8,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 13, Some("1 4 99999999999 1 2 3 10"))),
         13,
         WrongFieldCount {
@@ -763,7 +844,7 @@ fn malformed_msh_v2() {
         },
     );
     // Garbage tokens.
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 7, Some("2 1 0 x0"))),
         7,
         InvalidNumber {
@@ -771,7 +852,7 @@ fn malformed_msh_v2() {
             found: "x0".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 13, Some("1 4 2 0 1 1 2 -3 10"))),
         13,
         InvalidNumber {
@@ -779,7 +860,7 @@ fn malformed_msh_v2() {
             found: "-3".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 11, Some("garbage"))),
         11,
         UnexpectedToken {
@@ -787,7 +868,7 @@ fn malformed_msh_v2() {
             found: "garbage".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V2, 1, Some("$MeshFormatX"))),
         1,
         UnexpectedToken {
@@ -812,17 +893,17 @@ fn malformed_msh_v2() {
             ..
         })
     ));
-    assert_error(
+    cases.expect(
         parse_msh(&head(MSH_V2, 10)),
         11,
         MissingSection("$Elements"),
     );
-    assert_error(
+    cases.expect(
         parse_msh(&format!("{MSH_V2}$Nodes\n0\n$EndNodes\n")),
         16,
         DuplicateSection("$Nodes"),
     );
-    assert_error(
+    cases.expect(
         parse_msh(&format!("{MSH_V2}$Unterminated\n1 2 3\n")),
         18,
         UnexpectedEof {
@@ -835,19 +916,21 @@ fn malformed_msh_v2() {
     assert_eq!(e.to_string(), "Gmsh .msh line 7: non-finite value `NaN`");
     let err: Error = e.into();
     assert!(matches!(err, Error::Parse(ParseError { line: 7, .. })));
+    cases.finish();
 }
 
 #[test]
 fn malformed_msh_v4() {
+    let cases = Cases::new("malformed_msh_v4");
     use ParseErrorKind::*;
-    assert_error(
+    cases.expect(
         parse_msh(&head(MSH_V4, 16)),
         17,
         UnexpectedEof {
             expected: "nodes".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&head(MSH_V4, 23)),
         24,
         UnexpectedEof {
@@ -855,7 +938,7 @@ fn malformed_msh_v4() {
         },
     );
     // Wrong counts: header vs blocks, blocks vs records.
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 5, Some("2 6 1 12"))),
         18,
         CountMismatch {
@@ -864,7 +947,7 @@ fn malformed_msh_v4() {
             found: 5,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 5, Some("3 5 1 12"))),
         18,
         CountMismatch {
@@ -873,7 +956,7 @@ fn malformed_msh_v4() {
             found: 2,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 9, Some("3 1 0 5"))),
         9,
         CountMismatch {
@@ -882,7 +965,7 @@ fn malformed_msh_v4() {
             found: 6,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 20, Some("2 4 1 3"))),
         26,
         CountMismatch {
@@ -891,7 +974,7 @@ fn malformed_msh_v4() {
             found: 3,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 5, Some("1 5 1 12"))),
         9,
         CountMismatch {
@@ -900,7 +983,7 @@ fn malformed_msh_v4() {
             found: 1,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 5, Some("1 1 1 12"))),
         9,
         UnexpectedToken {
@@ -909,24 +992,24 @@ fn malformed_msh_v4() {
         },
     );
     // Undefined node tag, NaN, unknown element type, garbage.
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 23, Some("2 1 2 3 7"))),
         23,
         UnknownNodeTag { tag: 7 },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 15, Some("0 nan 0"))),
         15,
         NonFinite {
             found: "nan".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 24, Some("0 1 200 1"))),
         24,
         UnknownElementType(200),
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 21, Some("3 1 4 two"))),
         21,
         InvalidNumber {
@@ -934,7 +1017,7 @@ fn malformed_msh_v4() {
             found: "two".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 14, Some("1 0 0 0"))),
         14,
         WrongFieldCount {
@@ -942,7 +1025,7 @@ fn malformed_msh_v4() {
             found: 4,
         },
     );
-    assert_error(
+    cases.expect(
         parse_msh(&edit(MSH_V4, 9, Some("3 1 2 4"))),
         9,
         InvalidValue {
@@ -956,7 +1039,7 @@ fn malformed_msh_v4() {
     let parametric = edit(&parametric, 16, Some("0 0 1 0.5"));
     let parametric = edit(&parametric, 17, Some("1 1 1 0.5"));
     assert_eq!(parse_msh(&parametric).unwrap(), parse_msh(MSH_V4).unwrap());
-    assert_error(
+    cases.expect(
         parse_msh(&edit(&parametric, 17, Some("1 1 1"))),
         17,
         WrongFieldCount {
@@ -964,6 +1047,7 @@ fn malformed_msh_v4() {
             found: 3,
         },
     );
+    cases.finish();
 }
 
 const NODE: &str = "\
@@ -996,43 +1080,36 @@ fn tetgen_numbering_and_variants() {
 
 #[test]
 fn malformed_tetgen() {
+    let cases = Cases::new("malformed_tetgen");
     use ParseErrorKind::*;
-    let node_err = |node: &str, line, kind| {
-        let e = parse_tetgen(node, ELE).unwrap_err();
-        assert_eq!(
-            (e.format, e.line, &e.kind),
-            (Format::TetgenNode, line, &kind),
-            "{e}"
-        );
-    };
-    let ele_err = |ele: &str, line, kind| {
-        let e = parse_tetgen(NODE, ele).unwrap_err();
-        assert_eq!(
-            (e.format, e.line, &e.kind),
-            (Format::TetgenEle, line, &kind),
-            "{e}"
-        );
-    };
-    node_err("", 1, Empty);
-    node_err("# nothing\n\n", 1, Empty);
-    ele_err("", 1, Empty);
+    cases.expect_in(parse_tetgen("", ELE), Format::TetgenNode, 1, Empty);
+    cases.expect_in(
+        parse_tetgen("# nothing\n\n", ELE),
+        Format::TetgenNode,
+        1,
+        Empty,
+    );
+    cases.expect_in(parse_tetgen(NODE, ""), Format::TetgenEle, 1, Empty);
     // Truncated.
-    node_err(
-        &head(NODE, 6),
+    cases.expect_in(
+        parse_tetgen(&head(NODE, 6), ELE),
+        Format::TetgenNode,
         7,
         UnexpectedEof {
             expected: "point".into(),
         },
     );
-    ele_err(
-        &head(ELE, 2),
+    cases.expect_in(
+        parse_tetgen(NODE, &head(ELE, 2)),
+        Format::TetgenEle,
         3,
         UnexpectedEof {
             expected: "tetrahedron".into(),
         },
     );
-    node_err(
-        &edit(NODE, 7, Some("4 0 0 1")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 7, Some("4 0 0 1")), ELE),
+        Format::TetgenNode,
         7,
         WrongFieldCount {
             expected: 5,
@@ -1040,8 +1117,9 @@ fn malformed_tetgen() {
         },
     );
     // Wrong counts (too many records for the header).
-    node_err(
-        &edit(NODE, 2, Some("3 3 0 1")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 2, Some("3 3 0 1")), ELE),
+        Format::TetgenNode,
         7,
         CountMismatch {
             what: "points",
@@ -1049,8 +1127,9 @@ fn malformed_tetgen() {
             found: 4,
         },
     );
-    ele_err(
-        &edit(ELE, 1, Some("1 4 1")),
+    cases.expect_in(
+        parse_tetgen(NODE, &edit(ELE, 1, Some("1 4 1"))),
+        Format::TetgenEle,
         3,
         CountMismatch {
             what: "tetrahedra",
@@ -1059,18 +1138,21 @@ fn malformed_tetgen() {
         },
     );
     // Out-of-range indices (1-based: 0 and 5 are out).
-    ele_err(
-        &edit(ELE, 2, Some("1 1 2 3 5 7")),
+    cases.expect_in(
+        parse_tetgen(NODE, &edit(ELE, 2, Some("1 1 2 3 5 7"))),
+        Format::TetgenEle,
         2,
         IndexOutOfRange { index: 5, count: 4 },
     );
-    ele_err(
-        &edit(ELE, 3, Some("2 0 3 4 1 7")),
+    cases.expect_in(
+        parse_tetgen(NODE, &edit(ELE, 3, Some("2 0 3 4 1 7"))),
+        Format::TetgenEle,
         3,
         IndexOutOfRange { index: 0, count: 4 },
     );
-    ele_err(
-        &edit(ELE, 3, Some("2 -2 3 4 1 7")),
+    cases.expect_in(
+        parse_tetgen(NODE, &edit(ELE, 3, Some("2 -2 3 4 1 7"))),
+        Format::TetgenEle,
         3,
         IndexOutOfRange {
             index: -2,
@@ -1078,23 +1160,26 @@ fn malformed_tetgen() {
         },
     );
     // NaN coordinate.
-    node_err(
-        &edit(NODE, 4, Some("2 nan 0 0 5")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 4, Some("2 nan 0 0 5")), ELE),
+        Format::TetgenNode,
         4,
         NonFinite {
             found: "nan".into(),
         },
     );
-    node_err(
-        &edit(NODE, 4, Some("2 -inf 0 0 5")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 4, Some("2 -inf 0 0 5")), ELE),
+        Format::TetgenNode,
         4,
         NonFinite {
             found: "-inf".into(),
         },
     );
     // Unknown element kind (nodes per tetrahedron) and other headers.
-    ele_err(
-        &edit(ELE, 1, Some("2 8 1")),
+    cases.expect_in(
+        parse_tetgen(NODE, &edit(ELE, 1, Some("2 8 1"))),
+        Format::TetgenEle,
         1,
         InvalidValue {
             what: "nodes per tetrahedron (4 or 10)",
@@ -1109,8 +1194,9 @@ fn malformed_tetgen() {
             ..
         })
     ));
-    node_err(
-        &edit(NODE, 2, Some("4 3 0 2")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 2, Some("4 3 0 2")), ELE),
+        Format::TetgenNode,
         2,
         InvalidValue {
             what: "boundary-marker count (0 or 1)",
@@ -1118,54 +1204,61 @@ fn malformed_tetgen() {
         },
     );
     // Garbage tokens, misnumbered records.
-    node_err(
-        &edit(NODE, 3, Some("1 0 zero 0 5")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 3, Some("1 0 zero 0 5")), ELE),
+        Format::TetgenNode,
         3,
         InvalidNumber {
             expected: "real number",
             found: "zero".into(),
         },
     );
-    node_err(
-        &edit(NODE, 3, Some("1 0 0 0 boundary")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 3, Some("1 0 0 0 boundary")), ELE),
+        Format::TetgenNode,
         3,
         InvalidNumber {
             expected: "integer",
             found: "boundary".into(),
         },
     );
-    node_err(
-        &edit(NODE, 2, Some("many 3 0 1")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 2, Some("many 3 0 1")), ELE),
+        Format::TetgenNode,
         2,
         InvalidNumber {
             expected: "non-negative integer",
             found: "many".into(),
         },
     );
-    node_err(
-        &edit(NODE, 6, Some("4 0 1 0 5")),
+    cases.expect_in(
+        parse_tetgen(&edit(NODE, 6, Some("4 0 1 0 5")), ELE),
+        Format::TetgenNode,
         6,
         NonConsecutive {
             expected: 3,
             found: 4,
         },
     );
-    ele_err(
-        &edit(ELE, 2, Some("7 1 2 3 4 7")),
+    cases.expect_in(
+        parse_tetgen(NODE, &edit(ELE, 2, Some("7 1 2 3 4 7"))),
+        Format::TetgenEle,
         2,
         NonConsecutive {
             expected: 1,
             found: 7,
         },
     );
-    ele_err(
-        &edit(ELE, 2, Some("1 1 2 3 4 region")),
+    cases.expect_in(
+        parse_tetgen(NODE, &edit(ELE, 2, Some("1 1 2 3 4 region"))),
+        Format::TetgenEle,
         2,
         InvalidNumber {
             expected: "real number",
             found: "region".into(),
         },
     );
+    cases.finish();
 }
 
 const OBJ: &str = "\
@@ -1203,11 +1296,12 @@ fn obj_fans_polygons_and_resolves_relative_indices() {
 
 #[test]
 fn malformed_obj() {
+    let cases = Cases::new("malformed_obj");
     use ParseErrorKind::*;
-    assert_error(parse_obj(""), 1, Empty);
-    assert_error(parse_obj("# only a comment\n"), 1, Empty);
+    cases.expect(parse_obj(""), 1, Empty);
+    cases.expect(parse_obj("# only a comment\n"), 1, Empty);
     // Truncated: a cut vertex line; a face before its vertices.
-    assert_error(
+    cases.expect(
         parse_obj(&format!("{}v 0 1", head(OBJ, 5))),
         6,
         WrongFieldCount {
@@ -1215,13 +1309,13 @@ fn malformed_obj() {
             found: 3,
         },
     );
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 6, None)),
         8,
         IndexOutOfRange { index: 4, count: 3 },
     );
     // Wrong counts: too many coordinates; a face with 2 vertices.
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 3, Some("v 0 0 0 0 0 0 0 0"))),
         3,
         WrongFieldCount {
@@ -1229,7 +1323,7 @@ fn malformed_obj() {
             found: 9,
         },
     );
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 10, Some("f 1 2"))),
         10,
         InvalidValue {
@@ -1238,17 +1332,17 @@ fn malformed_obj() {
         },
     );
     // Out of range: past the end, zero, too far back.
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 10, Some("f 1 2 5"))),
         10,
         IndexOutOfRange { index: 5, count: 4 },
     );
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 10, Some("f 0 1 2"))),
         10,
         IndexOutOfRange { index: 0, count: 4 },
     );
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 10, Some("f -5 1 2"))),
         10,
         IndexOutOfRange {
@@ -1257,7 +1351,7 @@ fn malformed_obj() {
         },
     );
     // NaN coordinate.
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 4, Some("v 1 NaN 0"))),
         4,
         NonFinite {
@@ -1265,7 +1359,7 @@ fn malformed_obj() {
         },
     );
     // Unknown statement (the OBJ analogue of an unknown element type).
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 11, Some("triangle 1 2 3"))),
         11,
         UnexpectedToken {
@@ -1274,7 +1368,7 @@ fn malformed_obj() {
         },
     );
     // Garbage tokens.
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 10, Some("f 1 2 x"))),
         10,
         InvalidNumber {
@@ -1282,7 +1376,7 @@ fn malformed_obj() {
             found: "x".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 10, Some("f 1 2/y 3"))),
         10,
         InvalidNumber {
@@ -1290,7 +1384,7 @@ fn malformed_obj() {
             found: "y".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 10, Some("f 1 2 3/1/1/1"))),
         10,
         InvalidValue {
@@ -1298,7 +1392,7 @@ fn malformed_obj() {
             found: "3/1/1/1".into(),
         },
     );
-    assert_error(
+    cases.expect(
         parse_obj(&edit(OBJ, 3, Some("v 0 0 0,5"))),
         3,
         InvalidNumber {
@@ -1306,6 +1400,7 @@ fn malformed_obj() {
             found: "0,5".into(),
         },
     );
+    cases.finish();
 }
 
 // ------------------------------------------- never panic (mutation tests)

@@ -16,33 +16,33 @@ mod anchor;
 mod arap;
 #[path = "../../energies/area.rs"]
 mod area;
+#[path = "../../energies/corotated.rs"]
+mod corotated;
 #[path = "../../energies/dihedral_bending.rs"]
 mod dihedral_bending;
 #[path = "../../energies/distance.rs"]
 mod distance;
 #[path = "../../energies/half_space_barrier.rs"]
 mod half_space_barrier;
-#[path = "../../energies/spring.rs"]
-mod spring;
-#[path = "../../energies/volume_preservation.rs"]
-mod volume_preservation;
-#[path = "../../energies/corotated.rs"]
-mod corotated;
 #[path = "../../energies/linear_elastic.rs"]
 mod linear_elastic;
 #[path = "../../energies/mooney_rivlin.rs"]
 mod mooney_rivlin;
 #[path = "../../energies/neo_hookean.rs"]
 mod neo_hookean;
+#[path = "../../energies/spring.rs"]
+mod spring;
 #[path = "../../energies/stable_neo_hookean.rs"]
 mod stable_neo_hookean;
 #[path = "../../energies/stvk.rs"]
 mod stvk;
 #[path = "../../energies/TEMPLATE.rs"]
 mod template;
+#[path = "../../energies/volume_preservation.rs"]
+mod volume_preservation;
 
-use ergon::{ad, check, energies};
 use crate::prelude::*;
+use ergon::{ad, check, energies};
 
 fn lame() -> Lame {
     Lame::from_young_poisson(1e4, 0.3).unwrap()
@@ -132,7 +132,10 @@ fn same_stencil<A: Stencil<N, K>, B: Stencil<N, K>, const N: usize, const K: usi
         b.energy_gradient_hessian(x),
         "{name}: energy_gradient_hessian"
     );
-    assert!(a.energy(x) > 0.0, "{name}: the test point is not a rest state");
+    assert!(
+        a.energy(x) > 0.0,
+        "{name}: the test point is not a rest state"
+    );
     let report = check::stencil(a, x);
     assert!(report.passed(), "{name}: {report}");
 }
@@ -147,14 +150,26 @@ fn every_builtin_stencil_compiles_against_the_public_prelude() {
     let stretched = [v(0.1, 0.0, 0.05), v(1.2, 0.1, 0.0)];
     same_stencil(
         "Distance",
-        &distance::Distance::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
-        &energies::Distance::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
+        &distance::Distance::new(&edge)
+            .unwrap()
+            .with_stiffness(3.0)
+            .unwrap(),
+        &energies::Distance::new(&edge)
+            .unwrap()
+            .with_stiffness(3.0)
+            .unwrap(),
         &stretched,
     );
     same_stencil(
         "Spring",
-        &spring::Spring::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
-        &energies::Spring::new(&edge).unwrap().with_stiffness(3.0).unwrap(),
+        &spring::Spring::new(&edge)
+            .unwrap()
+            .with_stiffness(3.0)
+            .unwrap(),
+        &energies::Spring::new(&edge)
+            .unwrap()
+            .with_stiffness(3.0)
+            .unwrap(),
         &stretched,
     );
     let tri = [v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)];
