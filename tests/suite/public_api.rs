@@ -10,18 +10,23 @@
 //! stencils); `TEMPLATE.rs` is mounted as a working `MyMaterial` and checked
 //! like a built-in.
 
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/anchor.rs"]
 mod anchor;
 #[path = "../../energies/arap.rs"]
 mod arap;
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/area.rs"]
 mod area;
 #[path = "../../energies/corotated.rs"]
 mod corotated;
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/dihedral_bending.rs"]
 mod dihedral_bending;
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/distance.rs"]
 mod distance;
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/half_space_barrier.rs"]
 mod half_space_barrier;
 #[path = "../../energies/linear_elastic.rs"]
@@ -30,6 +35,7 @@ mod linear_elastic;
 mod mooney_rivlin;
 #[path = "../../energies/neo_hookean.rs"]
 mod neo_hookean;
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/spring.rs"]
 mod spring;
 #[path = "../../energies/stable_neo_hookean.rs"]
@@ -38,6 +44,7 @@ mod stable_neo_hookean;
 mod stvk;
 #[path = "../../energies/TEMPLATE.rs"]
 mod template;
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/volume_preservation.rs"]
 mod volume_preservation;
 
