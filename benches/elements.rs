@@ -1,22 +1,28 @@
-//! Per-call cost of the built-in materials and of a linear tetrahedron,
-//! hand-coded kernels against dual-number AD.
+//! Per-call cost of element evaluation, measured on the exact method the
+//! assembly calls: `Stencil::evaluate` of a `Tet4` (one call to the
+//! material's `EnergyDensity::evaluate`, mapped to the 12 coordinates).
 //!
 //! Run with `cargo bench --bench elements` (results: BENCHMARKS.md). Groups:
-//! - `materials`: per model, ψ, ψ + P and ψ + P + ∂P/∂F at one fixed F,
-//!   hand-coded (the model's overrides) and by AD (`ergon::ad`);
-//!   For Neo-Hookean also `ad-invariants`: the same ψ written as an
-//!   [`IsotropicDensity`] (AD over I₁, I₂, J and the closed-form chain rule);
-//! - `tet4`: `Tet4<NeoHookean>` energy + gradient (+ Hessian) with the
-//!   hand-coded material, with [`AdOnly`], which forwards only ψ so that
-//!   every derivative comes from AD (one tape pass over the 9 entries of F),
-//!   and with the invariant-space Neo-Hookean.
+//! - `newton/<model>`: `Tet4::evaluate(x, Need::Hessian(p))` — value,
+//!   gradient and the projected Hessian, what Newton assembles — for
+//!   p = `None`, `Clamp(0)` and `Abs`, and `Need::Gradient` (what explicit
+//!   integrators and line searches call), for every family of material:
+//!   hand-coded (the built-ins), ψ(F) only (the AD default: one tape pass
+//!   over the 9 entries of F, then the PSD test / numeric projection), and
+//!   invariants (`IsotropicDensity`: AD over I₁, I₂, J, closed-form chain
+//!   rule and analytic projection). Compare each with `hand-NeoHookean` in
+//!   the same run.
+//! - `materials/<model>`: ψ, ψ + P and ψ + P + ∂P/∂F at one fixed F,
+//!   hand-coded against `ergon::ad` (the per-density figures of earlier
+//!   sessions).
 //!
-//! To add a group, write `fn my_group(c: &mut Criterion)` using
-//! [`modest_group`] and append it to `criterion_group!` at the bottom.
+//! Adding a family (principal stretches, anisotropic invariants, …): append
+//! `newton_family(c, "name", material)` to [`newton`] below (the HOOK
+//! comment); nothing else is needed.
 
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
-use ergon::ad;
+use ergon::ad::{self, AdOnly};
 use ergon::energies::*;
 use ergon::prelude::*;
 use std::hint::black_box;
@@ -31,17 +37,6 @@ fn modest_group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, Wall
     g
 }
 
-/// Forwards only ψ: P, the tangent and the bundled `psi_stress_tangent` take
-/// the trait's AD defaults, exactly what a user material without overrides
-/// gets.
-struct AdOnly<M>(M);
-
-impl<M: EnergyDensity> EnergyDensity for AdOnly<M> {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi(f)
-    }
-}
-
 /// The seed's Neo-Hookean written in invariants ([`IsotropicDensity`]): AD
 /// over the 3 invariants and the framework's closed-form chain rule to F,
 /// no hand-coded derivative anywhere.
@@ -53,29 +48,178 @@ fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.4).expect("valid parameters")
 }
 
+/// Yeoh, ψ = Σₖ Cₖ (Ī₁ − 3)ᵏ (k = 1…3) + κ/2 (J − 1)², Ī₁ = J^(−2/3) I₁,
+/// as a new user writes it in invariants.
+struct Yeoh {
+    c: [f64; 3],
+    kappa: f64,
+}
+
+impl IsotropicDensity for Yeoh {
+    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+        if inv.j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let x = inv.i1 * inv.j.powf(-2.0 / 3.0) - 3.0;
+        let dj = inv.j - 1.0;
+        x * self.c[0] + x * x * self.c[1] + x * x * x * self.c[2] + dj * dj * (0.5 * self.kappa)
+    }
+}
+
+/// Gent, ψ = −μ J_m/2 ln(1 − (Ī₁ − 3)/J_m) + κ/2 (J − 1)², in invariants.
+struct Gent {
+    mu: f64,
+    jm: f64,
+    kappa: f64,
+}
+
+impl IsotropicDensity for Gent {
+    fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+        if inv.j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let x = (inv.i1 * inv.j.powf(-2.0 / 3.0) - 3.0) * (1.0 / self.jm);
+        if x >= 1.0 {
+            return T::from(f64::INFINITY);
+        }
+        let dj = inv.j - 1.0;
+        -(-x).ln_1p() * (0.5 * self.mu * self.jm) + dj * dj * (0.5 * self.kappa)
+    }
+}
+
+/// A fiber-reinforced Neo-Hookean written as ψ(F) only: the seed's
+/// Neo-Hookean plus a Holzapfel-type term k₁/(2k₂)(exp(k₂(I₄ − 1)²) − 1)
+/// in I₄ = a·Ca for I₄ > 1 (fibers carry no compression).
+struct FiberPsi {
+    lame: Lame,
+    a: Vector3<f64>,
+    k1: f64,
+    k2: f64,
+}
+
+impl EnergyDensity for FiberPsi {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let j = det(f);
+        if j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let Lame { mu, lambda, .. } = self.lame;
+        let ln_j = j.ln();
+        let nh =
+            (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
+        // F a, then I₄ = |F a|².
+        let fa: [T; D] =
+            std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
+        let i4 = fa.iter().fold(T::zero(), |s, v| s + *v * *v);
+        if i4 <= 1.0 {
+            return nh;
+        }
+        let e = i4 - 1.0;
+        nh + ((e * e * self.k2).exp() - 1.0) * (0.5 * self.k1 / self.k2)
+    }
+}
+
 /// A generic, moderately large deformation (det F ≈ 1.1, no symmetry).
 fn deformation() -> Matrix3<f64> {
     Matrix3::new(1.2, 0.1, -0.05, 0.02, 0.9, 0.1, 0.03, -0.1, 1.05)
 }
 
+fn tet_positions() -> ([Vector3<f64>; 4], [Vector3<f64>; 4]) {
+    let rest = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.1, 0.0),
+        Vector3::new(0.2, 0.9, 0.1),
+        Vector3::new(0.1, 0.2, 1.1),
+    ];
+    let f = deformation();
+    let x = rest.map(|p| f * p + Vector3::new(0.5, -0.2, 0.3));
+    (rest, x)
+}
+
+/// `Tet4<M>::evaluate` for every request the assembly makes.
+fn newton_family<M: EnergyDensity>(c: &mut Criterion, name: &str, material: M) {
+    let (rest, x) = tet_positions();
+    let tet = Tet4::new(&rest, material).expect("non-degenerate");
+    let mut g = modest_group(c, &format!("newton/{name}"));
+    for (label, projection) in [
+        ("none", Projection::None),
+        ("clamp0", Projection::Clamp(0.0)),
+        ("abs", Projection::Abs),
+    ] {
+        g.bench_function(format!("hessian-{label}"), |b| {
+            b.iter(|| black_box(&tet).evaluate(black_box(&x), Need::Hessian(projection)))
+        });
+    }
+    g.bench_function("gradient", |b| {
+        b.iter(|| black_box(&tet).evaluate(black_box(&x), Need::Gradient))
+    });
+    g.finish();
+}
+
+fn newton(c: &mut Criterion) {
+    let l = lame();
+    let nh = NeoHookean::new(l);
+    // Hand-coded (the reference of every ratio).
+    newton_family(c, "hand-NeoHookean", nh);
+    newton_family(c, "hand-StVK", StVK::new(l));
+    newton_family(
+        c,
+        "hand-StableNeoHookean",
+        StableNeoHookean::new(l).expect("valid"),
+    );
+    newton_family(c, "hand-Corotated", Corotated::new(l));
+    // ψ(F) only: the AD default.
+    newton_family(c, "psi-NeoHookean", AdOnly(nh));
+    newton_family(c, "psi-StVK", AdOnly(StVK::new(l)));
+    let fiber = FiberPsi {
+        lame: l,
+        a: Vector3::new(1.0, 0.3, 0.1).normalize(),
+        k1: 2e4,
+        k2: 5.0,
+    };
+    newton_family(c, "psi-Fiber", fiber);
+    // Invariants (IsotropicDensity).
+    newton_family(c, "inv-NeoHookean", NeoHookeanInvariants(l));
+    newton_family(
+        c,
+        "inv-MooneyRivlin",
+        MooneyRivlin::from_lame(l, 0.3).expect("valid"),
+    );
+    let kappa = l.lambda + 2.0 / 3.0 * l.mu;
+    newton_family(
+        c,
+        "inv-Yeoh",
+        Yeoh {
+            c: [0.5 * l.mu, 0.1 * l.mu, 0.01 * l.mu],
+            kappa,
+        },
+    );
+    newton_family(
+        c,
+        "inv-Gent",
+        Gent {
+            mu: l.mu,
+            jm: 10.0,
+            kappa,
+        },
+    );
+    // HOOK: principal-stretch and anisotropic families go here, e.g.
+    // newton_family(c, "stretch-Ogden", Ogden::new(..));
+    // newton_family(c, "aniso-HGO", Hgo::new(..));
+}
+
 fn bench_material<M: EnergyDensity>(c: &mut Criterion, name: &str, m: &M) {
     let f = deformation();
-    let mut g = modest_group(c, name);
+    let mut g = modest_group(c, &format!("materials/{name}"));
     g.bench_function("psi", |b| b.iter(|| m.psi(black_box(&f))));
     g.bench_function("psi+P/hand", |b| {
-        b.iter(|| {
-            let f = black_box(&f);
-            (m.psi(f), m.first_piola(f))
-        })
+        b.iter(|| m.evaluate::<3, 9>(black_box(&f), Need::Gradient))
     });
     g.bench_function("psi+P/ad", |b| {
-        b.iter(|| {
-            let f = black_box(&f);
-            (m.psi(f), ad::first_piola(m, f))
-        })
+        b.iter(|| ad::evaluate::<_, 3, 9>(m, black_box(&f), Need::Gradient))
     });
     g.bench_function("psi+P+tangent/hand", |b| {
-        b.iter(|| m.psi_stress_tangent::<3, 9>(black_box(&f)))
+        b.iter(|| m.evaluate::<3, 9>(black_box(&f), Need::Hessian(Projection::None)))
     });
     g.bench_function("psi+P+tangent/ad", |b| {
         b.iter(|| ad::psi_stress_tangent::<_, 3, 9>(m, black_box(&f)))
@@ -86,13 +230,6 @@ fn bench_material<M: EnergyDensity>(c: &mut Criterion, name: &str, m: &M) {
 fn materials(c: &mut Criterion) {
     let l = lame();
     bench_material(c, "NeoHookean", &NeoHookean::new(l));
-    let inv = NeoHookeanInvariants(l);
-    let f = deformation();
-    let mut g = modest_group(c, "NeoHookean");
-    g.bench_function("psi+P+tangent/ad-invariants", |b| {
-        b.iter(|| inv.psi_stress_tangent::<3, 9>(black_box(&f)))
-    });
-    g.finish();
     bench_material(c, "StVK", &StVK::new(l));
     bench_material(c, "Corotated", &Corotated::new(l));
     bench_material(
@@ -102,51 +239,7 @@ fn materials(c: &mut Criterion) {
     );
     bench_material(c, "LinearElastic", &LinearElastic::new(l));
     bench_material(c, "Arap", &Arap::new(l));
-    bench_material(
-        c,
-        "MooneyRivlin",
-        &MooneyRivlin::from_lame(l, 0.3).expect("valid"),
-    );
 }
 
-fn tet4(c: &mut Criterion) {
-    let rest = [
-        Vector3::new(0.0, 0.0, 0.0),
-        Vector3::new(1.0, 0.1, 0.0),
-        Vector3::new(0.2, 0.9, 0.1),
-        Vector3::new(0.1, 0.2, 1.1),
-    ];
-    let f = deformation();
-    let x = rest.map(|p| f * p + Vector3::new(0.5, -0.2, 0.3));
-    let nh = NeoHookean::new(lame());
-    let hand = Tet4::new(&rest, nh).expect("non-degenerate");
-    let by_ad = Tet4::new(&rest, AdOnly(nh)).expect("non-degenerate");
-    let by_invariants = Tet4::new(&rest, NeoHookeanInvariants(lame())).expect("non-degenerate");
-    let mut g = modest_group(c, "Tet4<NeoHookean>");
-    g.bench_function("energy+gradient/hand", |b| {
-        b.iter(|| {
-            let x = black_box(&x);
-            (hand.energy(x), hand.gradient(x))
-        })
-    });
-    g.bench_function("energy+gradient/ad", |b| {
-        b.iter(|| {
-            let x = black_box(&x);
-            (by_ad.energy(x), by_ad.gradient(x))
-        })
-    });
-    g.bench_function("hessian/hand", |b| b.iter(|| hand.hessian(black_box(&x))));
-    g.bench_function("energy+gradient+hessian/hand", |b| {
-        b.iter(|| hand.energy_gradient_hessian(black_box(&x)))
-    });
-    g.bench_function("energy+gradient+hessian/ad", |b| {
-        b.iter(|| by_ad.energy_gradient_hessian(black_box(&x)))
-    });
-    g.bench_function("energy+gradient+hessian/ad-invariants", |b| {
-        b.iter(|| by_invariants.energy_gradient_hessian(black_box(&x)))
-    });
-    g.finish();
-}
-
-criterion_group!(benches, materials, tet4);
+criterion_group!(benches, newton, materials);
 criterion_main!(benches);

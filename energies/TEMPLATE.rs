@@ -10,11 +10,12 @@
 //!    ψ̂(I₁, I₂, J): AD then runs over three numbers and a closed-form chain
 //!    rule gives P, the tangent and its analytic PSD projection — close to
 //!    hand-coded speed with no hand-coded derivative.
-//! 3. Optionally override `first_piola` and `tangent` with closed forms for
-//!    speed, and test them against `ergon::ad::first_piola` and
-//!    `ergon::ad::tangent` (see `tests/suite/materials.rs`). With a hand-coded
-//!    `tangent`, also override `psi_stress_tangent` (what elements call;
-//!    its default is one AD pass).
+//! 3. Optionally override the ONE fused method elements call,
+//!    [`EnergyDensity::evaluate`], with closed forms for speed (ψ, and as
+//!    the [`Need`] says P and the projected tangent; any part may still be
+//!    delegated to `ad::evaluate`), and check it with `ergon::check::density`
+//!    (see `tests/suite/materials.rs`). There is nothing else to override: the
+//!    conveniences `first_piola`, `tangent`, … all call `evaluate`.
 //! 4. Register it: inside ergon, add `mod my_material;` and
 //!    `pub use my_material::MyMaterial;` to `energies/mod.rs`. In your own
 //!    crate, declare `mod prelude { pub use ergon::prelude::*; }` at the crate
@@ -79,36 +80,33 @@ impl EnergyDensity for MyMaterial {
             + (j - 1.0) * (j - 1.0) * (0.5 * lambda)
     }
 
-    // Optional: a closed-form P. Delete this method to use AD instead.
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    // Optional: the one fused kernel. Delete this method to use AD for
+    // everything (one pass over F for ψ, P and the tangent together).
+    // Here P is hand-coded and the tangent is left to AD; a closed-form
+    // tangent is a D² × D² matrix in column-major `vec` order,
+    // `a[(i + D * j, k + D * l)] = ∂P_ij/∂F_kl`, and the prelude has building
+    // blocks: `vec_index`, `vec_outer` (vec A vec Bᵀ), `det_hessian`
+    // (∂²J/∂F²), `tangent_from_directional` (assemble from δP(δF)),
+    // `polar_rotation_derivative`, and `project_symmetric` /
+    // `project_isotropic` for its projection.
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
         let Lame { mu, lambda, .. } = self.lame;
-        let j = det(f);
-        if j <= 0.0 {
-            return SMatrix::zeros();
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => {
+                let j = det(f);
+                if j <= 0.0 {
+                    return Evaluation::value_only(f64::INFINITY);
+                }
+                // μF + (λ(J − 1) − μ/J) cof F, since F⁻ᵀ = cof F / J.
+                let p = f * mu + cofactor(f) * (lambda * (j - 1.0) - mu / j);
+                Evaluation::with_gradient(self.psi(f), p)
+            }
+            Need::Hessian(_) => ad::evaluate(self, f, need),
         }
-        // μF + (λ(J − 1) − μ/J) cof F, since F⁻ᵀ = cof F / J.
-        f * mu + cofactor(f) * (lambda * (j - 1.0) - mu / j)
     }
-
-    // Optional: a closed-form tangent, as a D² × D² matrix in column-major
-    // `vec` order, `a[(i + D * j, k + D * l)] = ∂P_ij/∂F_kl`. The prelude has
-    // building blocks: `vec_index`, `vec_outer` (vec A vec Bᵀ),
-    // `det_hessian` (∂²J/∂F²), `tangent_from_directional` (assemble from
-    // δP(δF)) and `polar_rotation_derivative`. With it, bundle ψ, P and the
-    // tangent in `psi_stress_tangent` too (elements call that one; its
-    // default is one AD pass). Left to AD here:
-    //
-    // fn tangent<const D: usize, const DD: usize>(
-    //     &self,
-    //     f: &SMatrix<f64, D, D>,
-    // ) -> SMatrix<f64, DD, DD> {
-    //     ...
-    // }
-    //
-    // fn psi_stress_tangent<const D: usize, const DD: usize>(
-    //     &self,
-    //     f: &SMatrix<f64, D, D>,
-    // ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-    //     (self.psi(f), self.first_piola(f), self.tangent(f))
-    // }
 }

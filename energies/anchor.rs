@@ -81,15 +81,32 @@ impl Stencil<1, 3> for Anchor {
         dot(&d, &d) * (0.5 * self.stiffness)
     }
 
-    fn gradient(&self, x: &[Vector3<f64>; 1]) -> SVector<f64, 3> {
+    /// One call for what the assembly needs, from the closed forms below
+    /// (the Hessian then goes through the PSD test of
+    /// [`project_symmetric`]).
+    fn evaluate(&self, x: &[Vector3<f64>; 1], need: Need) -> StencilEvaluation<3> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.energy(x)),
+            Need::Gradient => Evaluation::with_gradient(self.energy(x), self.closed_gradient(x)),
+            Need::Hessian(projection) => {
+                let (value, gradient, h) = self.closed_energy_gradient_hessian(x);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian: project_symmetric(&h, projection),
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl Anchor {
+    fn closed_gradient(&self, x: &[Vector3<f64>; 1]) -> SVector<f64, 3> {
         (x[0] - self.target) * self.stiffness
     }
 
-    fn hessian(&self, _x: &[Vector3<f64>; 1]) -> SMatrix<f64, 3, 3> {
-        Matrix3::identity() * self.stiffness
-    }
-
-    fn energy_gradient_hessian(
+    fn closed_energy_gradient_hessian(
         &self,
         x: &[Vector3<f64>; 1],
     ) -> (f64, SVector<f64, 3>, SMatrix<f64, 3, 3>) {

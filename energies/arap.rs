@@ -32,25 +32,40 @@ impl EnergyDensity for Arap {
         }
     }
 
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// One call for what elements need, from the closed forms below
+    /// (sharing their intermediate results).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Hessian(projection) => {
+                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                let hessian = self.closed_projection(f, &a, projection);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl Arap {
+    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         match polar_rotation(f) {
             Some(r) => (f - r) * (2.0 * self.mu),
             None => SMatrix::zeros(),
         }
     }
 
-    fn tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD> {
-        let Some((r, s)) = polar(f) else {
-            return SMatrix::zeros();
-        };
-        self.tangent_from_polar(&r, &s)
-    }
-
     /// ψ, P and ∂P/∂F sharing one polar decomposition.
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
+    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
@@ -67,9 +82,10 @@ impl EnergyDensity for Arap {
 
     /// Analytic eigensystem on σ ≥ 0, with ψᵢ = 2μ(σᵢ − 1): shear 2μ,
     /// rotation 2μ(1 − 2/(σᵢ + σⱼ)), scaling 2μ I (Smith et al. 2019, §5).
-    fn projected_tangent<const D: usize, const DD: usize>(
+    fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
+        a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
         let j = det(f);
@@ -77,7 +93,7 @@ impl EnergyDensity for Arap {
             return SMatrix::zeros();
         }
         let two_mu = 2.0 * self.mu;
-        project_isotropic(self, f, projection, false, |s| StretchHessian {
+        project_isotropic(f, a, projection, false, |s| StretchHessian {
             scaling: Matrix3::identity() * two_mu,
             shear: [two_mu; 3],
             rotation: [(0, 1), (0, 2), (1, 2)].map(|(a, b)| two_mu * (1.0 - 2.0 / (s[a] + s[b]))),

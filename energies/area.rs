@@ -144,16 +144,33 @@ impl Stencil<3, 9> for Area {
         c * c * half_kc
     }
 
-    fn gradient(&self, x: &[Vector3<f64>; 3]) -> SVector<f64, 9> {
+    /// One call for what the assembly needs, from the closed forms below
+    /// (the Hessian then goes through the PSD test of
+    /// [`project_symmetric`]).
+    fn evaluate(&self, x: &[Vector3<f64>; 3], need: Need) -> StencilEvaluation<9> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.energy(x)),
+            Need::Gradient => Evaluation::with_gradient(self.energy(x), self.closed_gradient(x)),
+            Need::Hessian(projection) => {
+                let (value, gradient, h) = self.closed_energy_gradient_hessian(x);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian: project_symmetric(&h, projection),
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl Area {
+    fn closed_gradient(&self, x: &[Vector3<f64>; 3]) -> SVector<f64, 9> {
         let (c, g) = self.constraint_gradient(x);
         g * (self.constraint_stiffness() * c)
     }
 
-    fn hessian(&self, x: &[Vector3<f64>; 3]) -> SMatrix<f64, 9, 9> {
-        self.energy_gradient_hessian(x).2
-    }
-
-    fn energy_gradient_hessian(
+    fn closed_energy_gradient_hessian(
         &self,
         x: &[Vector3<f64>; 3],
     ) -> (f64, SVector<f64, 9>, SMatrix<f64, 9, 9>) {

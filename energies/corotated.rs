@@ -47,25 +47,40 @@ impl EnergyDensity for Corotated {
         norm_squared(&(f - r)) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda)
     }
 
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// One call for what elements need, from the closed forms below
+    /// (sharing their intermediate results).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Hessian(projection) => {
+                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                let hessian = self.closed_projection(f, &a, projection);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl Corotated {
+    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let Some((r, s)) = polar(f) else {
             return SMatrix::zeros();
         };
         self.stress_from_polar(f, &r, &s)
     }
 
-    fn tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD> {
-        let Some((r, s)) = polar(f) else {
-            return SMatrix::zeros();
-        };
-        self.tangent_from_polar(&r, &s)
-    }
-
     /// ψ, P and ∂P/∂F sharing one polar decomposition.
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
+    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
@@ -84,9 +99,10 @@ impl EnergyDensity for Corotated {
     /// Analytic eigensystem on σ ≥ 0 (the orthogonal polar factor), with
     /// ψᵢ = 2μ(σᵢ − 1) + λ(Σσ − 3): shear 2μ, rotation
     /// 2μ + (2λ(Σσ − 3) − 4μ)/(σᵢ + σⱼ), scaling 2μ δᵢⱼ + λ.
-    fn projected_tangent<const D: usize, const DD: usize>(
+    fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
+        a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
         let j = det(f);
@@ -94,7 +110,7 @@ impl EnergyDensity for Corotated {
             return SMatrix::zeros();
         }
         let Lame { mu, lambda, .. } = self.lame;
-        project_isotropic(self, f, projection, false, |s| {
+        project_isotropic(f, a, projection, false, |s| {
             let tr = s.sum() - 3.0;
             StretchHessian {
                 scaling: Matrix3::from_fn(|a, b| if a == b { 2.0 * mu + lambda } else { lambda }),

@@ -128,16 +128,33 @@ impl Stencil<2, 6> for Distance {
         c * c * kc
     }
 
-    fn gradient(&self, x: &[Vector3<f64>; 2]) -> SVector<f64, 6> {
+    /// One call for what the assembly needs, from the closed forms below
+    /// (the Hessian then goes through the PSD test of
+    /// [`project_symmetric`]).
+    fn evaluate(&self, x: &[Vector3<f64>; 2], need: Need) -> StencilEvaluation<6> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.energy(x)),
+            Need::Gradient => Evaluation::with_gradient(self.energy(x), self.closed_gradient(x)),
+            Need::Hessian(projection) => {
+                let (value, gradient, h) = self.closed_energy_gradient_hessian(x);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian: project_symmetric(&h, projection),
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl Distance {
+    fn closed_gradient(&self, x: &[Vector3<f64>; 2]) -> SVector<f64, 6> {
         let (c, g) = self.constraint_gradient(x);
         g * (self.constraint_stiffness() * c)
     }
 
-    fn hessian(&self, x: &[Vector3<f64>; 2]) -> SMatrix<f64, 6, 6> {
-        self.energy_gradient_hessian(x).2
-    }
-
-    fn energy_gradient_hessian(
+    fn closed_energy_gradient_hessian(
         &self,
         x: &[Vector3<f64>; 2],
     ) -> (f64, SVector<f64, 6>, SMatrix<f64, 6, 6>) {

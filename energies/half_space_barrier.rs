@@ -149,18 +149,35 @@ impl Stencil<1, 3> for HalfSpaceBarrier {
         }
     }
 
-    fn gradient(&self, x: &[Vector3<f64>; 1]) -> SVector<f64, 3> {
+    /// One call for what the assembly needs, from the closed forms below
+    /// (the Hessian then goes through the PSD test of
+    /// [`project_symmetric`]).
+    fn evaluate(&self, x: &[Vector3<f64>; 1], need: Need) -> StencilEvaluation<3> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.energy(x)),
+            Need::Gradient => Evaluation::with_gradient(self.energy(x), self.closed_gradient(x)),
+            Need::Hessian(projection) => {
+                let (value, gradient, h) = self.closed_energy_gradient_hessian(x);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian: project_symmetric(&h, projection),
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl HalfSpaceBarrier {
+    fn closed_gradient(&self, x: &[Vector3<f64>; 1]) -> SVector<f64, 3> {
         match self.barrier(self.distance(&x[0])) {
             Some((_, b1, _)) => self.normal * b1,
             None => SVector::zeros(),
         }
     }
 
-    fn hessian(&self, x: &[Vector3<f64>; 1]) -> SMatrix<f64, 3, 3> {
-        self.energy_gradient_hessian(x).2
-    }
-
-    fn energy_gradient_hessian(
+    fn closed_energy_gradient_hessian(
         &self,
         x: &[Vector3<f64>; 1],
     ) -> (f64, SVector<f64, 3>, SMatrix<f64, 3, 3>) {

@@ -30,21 +30,45 @@ impl EnergyDensity for LinearElastic {
         norm_squared(&eps) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda)
     }
 
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// One call for what elements need, from the closed forms below
+    /// (sharing their intermediate results).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Hessian(projection) => {
+                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                let hessian = self.closed_projection(f, &a, projection);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl LinearElastic {
+    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let eps = cauchy_strain(f);
         eps * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * eps.trace())
     }
 
-    /// ψ and the closed-form P and tangent below, bundled (what elements
-    /// call).
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
+    /// ψ and the closed-form P and tangent below, bundled.
+    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        (self.psi(f), self.first_piola(f), self.tangent(f))
+        (self.psi(f), self.closed_stress(f), self.closed_tangent(f))
     }
 
-    fn tangent<const D: usize, const DD: usize>(
+    fn closed_tangent<const D: usize, const DD: usize>(
         &self,
         _f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
@@ -63,9 +87,10 @@ impl EnergyDensity for LinearElastic {
     /// deviatoric matrices (P_dev = (𝕀 + 𝕋)/2 − vec(I)vec(I)ᵀ/D), 0 on skew
     /// ones (P_skew = (𝕀 − 𝕋)/2), Dλ + 2μ on vec(I)/√D (P_vol), 𝕋 the
     /// transpose map: the projection is f(2μ) P_dev + f(0) P_skew + f(Dλ + 2μ) P_vol.
-    fn projected_tangent<const D: usize, const DD: usize>(
+    fn closed_projection<const D: usize, const DD: usize>(
         &self,
         _f: &SMatrix<f64, D, D>,
+        _a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
         let Lame { mu, lambda, .. } = self.lame;

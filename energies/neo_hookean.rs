@@ -37,7 +37,32 @@ impl EnergyDensity for NeoHookean {
             + ln_j * ln_j * (0.5 * self.lame.lambda)
     }
 
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// One call for what elements need, from the closed forms below
+    /// (sharing their intermediate results).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Hessian(projection) => {
+                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                let hessian = self.closed_projection(f, &a, projection);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl NeoHookean {
+    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let j = det(f);
         let Some(f_inv) = inverse(f).filter(|_| j > 0.0) else {
             return SMatrix::zeros();
@@ -46,19 +71,8 @@ impl EnergyDensity for NeoHookean {
         f * mu + f_inv.transpose() * (lambda * j.ln() - mu)
     }
 
-    fn tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD> {
-        let j = det(f);
-        let Some(g) = inverse(f).filter(|_| j > 0.0) else {
-            return SMatrix::zeros();
-        };
-        self.tangent_from_inverse(&g, j.ln())
-    }
-
     /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm.
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
+    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
@@ -78,16 +92,17 @@ impl EnergyDensity for NeoHookean {
     /// ψᵢ = μσᵢ + (λ ln J − μ)/σᵢ: shear μ + (μ − λ ln J)/(σᵢσⱼ), rotation
     /// μ + (λ ln J − μ)/(σᵢσⱼ), scaling ∂²ψ̂/∂σᵢ² = μ + (μ + λ − λ ln J)/σᵢ²,
     /// ∂²ψ̂/∂σᵢ∂σⱼ = λ/(σᵢσⱼ). Zero for J ≤ 0 (as the tangent).
-    fn projected_tangent<const D: usize, const DD: usize>(
+    fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
+        a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
         if det(f) <= 0.0 {
             return SMatrix::zeros();
         }
         let Lame { mu, lambda, .. } = self.lame;
-        project_isotropic(self, f, projection, true, |s| {
+        project_isotropic(f, a, projection, true, |s| {
             let ln_j = (s[0] * s[1] * s[2]).ln();
             let c = mu - lambda * ln_j;
             let pair = |i: usize, j: usize| s[i] * s[j];

@@ -80,23 +80,47 @@ impl EnergyDensity for StableNeoHookean {
             - psi0
     }
 
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// One call for what elements need, from the closed forms below
+    /// (sharing their intermediate results).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Hessian(projection) => {
+                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                let hessian = self.closed_projection(f, &a, projection);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl StableNeoHookean {
+    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let (mu, lambda) = self.parameters(D);
         let i1 = first_invariant(f);
         let dj = det(f) - Self::alpha(D, mu, lambda);
         f * (mu * (1.0 - 1.0 / (i1 + 1.0))) + cofactor(f) * (lambda * dj)
     }
 
-    /// ψ and the closed-form P and tangent below, bundled (what elements
-    /// call).
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
+    /// ψ and the closed-form P and tangent below, bundled.
+    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        (self.psi(f), self.first_piola(f), self.tangent(f))
+        (self.psi(f), self.closed_stress(f), self.closed_tangent(f))
     }
 
-    fn tangent<const D: usize, const DD: usize>(
+    fn closed_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
@@ -117,14 +141,15 @@ impl EnergyDensity for StableNeoHookean {
     /// inverted), with c = μ'(1 − 1/(I₁ + 1)), Jᵢ = ∂J/∂σᵢ: shear
     /// c − λ'(J − α)σₖ, rotation c + λ'(J − α)σₖ (k the third index),
     /// scaling c δᵢⱼ + 2μ'σᵢσⱼ/(I₁+1)² + λ'JᵢJⱼ + (1 − δᵢⱼ) λ'(J − α)σₖ.
-    fn projected_tangent<const D: usize, const DD: usize>(
+    fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
+        a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
         let (mu, lambda) = self.parameters(D);
         let alpha = Self::alpha(D, mu, lambda);
-        project_isotropic(self, f, projection, true, |s| {
+        project_isotropic(f, a, projection, true, |s| {
             let i1 = s.norm_squared();
             let j = s[0] * s[1] * s[2];
             let c = mu * (1.0 - 1.0 / (i1 + 1.0));

@@ -33,20 +33,44 @@ impl EnergyDensity for StVK {
         norm_squared(&e) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda)
     }
 
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// One call for what elements need, from the closed forms below
+    /// (sharing their intermediate results).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Hessian(projection) => {
+                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                let hessian = self.closed_projection(f, &a, projection);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl StVK {
+    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         f * self.second_piola(f)
     }
 
-    /// ψ and the closed-form P and tangent below, bundled (what elements
-    /// call).
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
+    /// ψ and the closed-form P and tangent below, bundled.
+    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        (self.psi(f), self.first_piola(f), self.tangent(f))
+        (self.psi(f), self.closed_stress(f), self.closed_tangent(f))
     }
 
-    fn tangent<const D: usize, const DD: usize>(
+    fn closed_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
@@ -77,13 +101,14 @@ impl EnergyDensity for StVK {
     /// shear μ(σᵢ² + σᵢσⱼ + σⱼ² − 1) + λ/2 (I₁ − 3), rotation
     /// μ(σᵢ² − σᵢσⱼ + σⱼ² − 1) + λ/2 (I₁ − 3), scaling
     /// δᵢⱼ(μ(3σᵢ² − 1) + λ/2 (I₁ − 3)) + λσᵢσⱼ.
-    fn projected_tangent<const D: usize, const DD: usize>(
+    fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
+        a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
         let Lame { mu, lambda, .. } = self.lame;
-        project_isotropic(self, f, projection, false, |s| {
+        project_isotropic(f, a, projection, false, |s| {
             let t = 0.5 * lambda * (s.norm_squared() - 3.0);
             StretchHessian {
                 scaling: Matrix3::from_fn(|a, b| {

@@ -131,16 +131,33 @@ impl Stencil<4, 12> for VolumePreservation {
         c * c * (0.5 * self.constraint_stiffness())
     }
 
-    fn gradient(&self, x: &[Vector3<f64>; 4]) -> SVector<f64, 12> {
+    /// One call for what the assembly needs, from the closed forms below
+    /// (the Hessian then goes through the PSD test of
+    /// [`project_symmetric`]).
+    fn evaluate(&self, x: &[Vector3<f64>; 4], need: Need) -> StencilEvaluation<12> {
+        match need {
+            Need::Energy => Evaluation::value_only(self.energy(x)),
+            Need::Gradient => Evaluation::with_gradient(self.energy(x), self.closed_gradient(x)),
+            Need::Hessian(projection) => {
+                let (value, gradient, h) = self.closed_energy_gradient_hessian(x);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian: project_symmetric(&h, projection),
+                }
+            }
+        }
+    }
+}
+
+/// The closed forms behind `evaluate`.
+impl VolumePreservation {
+    fn closed_gradient(&self, x: &[Vector3<f64>; 4]) -> SVector<f64, 12> {
         let (c, g) = self.constraint_gradient(x);
         g * (self.constraint_stiffness() * c)
     }
 
-    fn hessian(&self, x: &[Vector3<f64>; 4]) -> SMatrix<f64, 12, 12> {
-        self.energy_gradient_hessian(x).2
-    }
-
-    fn energy_gradient_hessian(
+    fn closed_energy_gradient_hessian(
         &self,
         x: &[Vector3<f64>; 4],
     ) -> (f64, SVector<f64, 12>, SMatrix<f64, 12, 12>) {

@@ -115,20 +115,21 @@ pub mod solve;
 pub use assemble::{assembly, system, term};
 pub(crate) use element::simplex;
 pub use element::{tet4, tri3};
-pub use energy::{constraint, density, isotropic, lame, math, scalar, stencil};
+pub use energy::{constraint, density, evaluation, isotropic, lame, math, scalar, stencil};
 pub use integrate::{
     explicit, implicit_euler, integrator, linearized_implicit_euler, quasi_static, xpbd,
 };
 pub use linalg::{linear_solver, projection};
 pub use solve::{line_search, newton, report};
 
-pub use density::EnergyDensity;
+pub use density::{EnergyDensity, EnergyDensityExt};
 pub use error::{Error, Result};
+pub use evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
 pub use isotropic::{Invariants, IsotropicDensity};
 pub use lame::Lame;
 pub use projection::Projection;
 pub use scalar::Real;
-pub use stencil::Stencil;
+pub use stencil::{Stencil, StencilExt};
 pub use system::System;
 pub use term::{Elements, Term};
 pub use tet4::Tet4;
@@ -136,15 +137,17 @@ pub use tri3::Tri3;
 
 /// Everything needed to write an energy: `use ergon::prelude::*;`.
 pub mod prelude {
+    pub use crate::ad;
     pub use crate::constraint::{Constraint, ConstraintKind};
-    pub use crate::density::EnergyDensity;
+    pub use crate::density::{EnergyDensity, EnergyDensityExt};
     pub use crate::error::{positive_parameter, Error, Result};
+    pub use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
     pub use crate::isotropic::{Invariants, IsotropicDensity};
     pub use crate::lame::Lame;
     pub use crate::math::*;
     pub use crate::projection::{project_isotropic, project_symmetric, Projection, StretchHessian};
     pub use crate::scalar::Real;
-    pub use crate::stencil::Stencil;
+    pub use crate::stencil::{Stencil, StencilExt};
     pub use crate::tet4::Tet4;
     pub use crate::tri3::Tri3;
     pub use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};

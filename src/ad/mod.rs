@@ -2,6 +2,12 @@
 //!
 //! These free functions ALWAYS use AD, whatever a type overrides, so that a
 //! hand-coded kernel can be compared with them (see [`crate::check`]).
+//! [`evaluate`] and [`evaluate_stencil`] are the defaults of the one fused
+//! element call ([`EnergyDensity::evaluate`], [`Stencil::evaluate`]): for a
+//! Hessian request, ONE second-order tape pass gives the value, the
+//! gradient and the Hessian together, and the projection then first tries
+//! the exact LDLᵀ PSD test ([`crate::projection::psd_above`]) so that a
+//! definite block costs no eigen-decomposition.
 //!
 //! # Strategy
 //!
@@ -32,7 +38,9 @@
 //! ad-strategies`), not here, where they would go stale.
 
 use crate::density::EnergyDensity;
+use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
 use crate::math::{AssertDim, AssertSquare};
+use crate::projection::project_symmetric;
 use crate::stencil::{flatten, unflatten, AssertCoords, Stencil};
 use nalgebra::{Const, SMatrix, SVector, Vector3};
 use num_dual::{gradient, Derivative, DualVec};
@@ -49,13 +57,87 @@ mod sym_dual2;
 mod tape;
 use tape::{Pass, TapeDual};
 
+/// ψ and, as `need` says, P and the projected tangent, by AD over the
+/// entries of F — the default of [`EnergyDensity::evaluate`], whatever the
+/// material overrides:
+///
+/// - `Energy`: ψ on `f64`;
+/// - `Gradient`: ψ and P by forward AD ([`first_piola`]);
+/// - `Hessian(p)`: ψ, P and ∂P/∂F from ONE second-order pass
+///   ([`psi_stress_tangent`]), then [`project_symmetric`] (its Gershgorin
+///   and Cholesky tests return a definite tangent untouched, so only an
+///   indefinite one pays for an eigen-decomposition).
+pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    need: Need,
+) -> DensityEvaluation<D, DD> {
+    match need {
+        Need::Energy => Evaluation::value_only(m.psi(f)),
+        Need::Gradient => {
+            let (psi, p) = psi_first_piola(m, f);
+            Evaluation::with_gradient(psi, p)
+        }
+        Need::Hessian(projection) => {
+            let (value, gradient, a) = psi_stress_tangent::<M, D, DD>(m, f);
+            Evaluation {
+                value,
+                gradient,
+                hessian: project_symmetric(&a, projection),
+            }
+        }
+    }
+}
+
+/// E and, as `need` says, ∂E/∂x and the projected ∂²E/∂x² of a stencil by
+/// AD over its `K` coordinates — the default of [`Stencil::evaluate`]:
+/// `Gradient` is one forward pass of a `K`-wide dual, `Hessian(p)` one
+/// second-order tape pass ([`stencil_energy_gradient_hessian`]) then
+/// [`project_symmetric`].
+pub fn evaluate_stencil<S: Stencil<N, K> + ?Sized, const N: usize, const K: usize>(
+    s: &S,
+    x: &[Vector3<f64>; N],
+    need: Need,
+) -> StencilEvaluation<K> {
+    let () = AssertCoords::<N, K>::OK;
+    match need {
+        Need::Energy => Evaluation::value_only(s.energy(x)),
+        Need::Gradient => {
+            let (e, g) = gradient(|q| s.energy(&unflatten(&q)), &flatten(x));
+            if e.is_finite() {
+                Evaluation::with_gradient(e, g)
+            } else {
+                Evaluation::value_only(e)
+            }
+        }
+        Need::Hessian(projection) => {
+            let (value, gradient, h) = stencil_energy_gradient_hessian(s, x);
+            Evaluation {
+                value,
+                gradient,
+                hessian: project_symmetric(&h, projection),
+            }
+        }
+    }
+}
+
 /// P = ∂ψ/∂F by forward AD, one pass per column of F with a `D`-wide dual.
 pub fn first_piola<M: EnergyDensity + ?Sized, const D: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
 ) -> SMatrix<f64, D, D> {
+    psi_first_piola(m, f).1
+}
+
+/// ψ and P = ∂ψ/∂F by forward AD (see [`first_piola`]); P = 0 where ψ is
+/// not finite.
+fn psi_first_piola<M: EnergyDensity + ?Sized, const D: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+) -> (f64, SMatrix<f64, D, D>) {
     let () = AssertDim::<D>::OK;
     let mut p = SMatrix::<f64, D, D>::zeros();
+    let mut psi = 0.0;
     for c in 0..D {
         let fd: SMatrix<DualVec<f64, Const<D>>, D, D> = SMatrix::from_fn(|i, j| {
             let mut v = DualVec::from_re(f[(i, j)]);
@@ -64,10 +146,15 @@ pub fn first_piola<M: EnergyDensity + ?Sized, const D: usize>(
             }
             v
         });
-        let eps = m.psi(&fd).eps.unwrap_generic(Const::<D>, Const::<1>);
+        let y = m.psi(&fd);
+        psi = y.re;
+        let eps = y.eps.unwrap_generic(Const::<D>, Const::<1>);
         p.set_column(c, &eps);
     }
-    p
+    if !psi.is_finite() {
+        p = SMatrix::zeros();
+    }
+    (psi, p)
 }
 
 /// ∂P/∂F = ∂²ψ/∂F² by second-order AD over the `DD = D²` entries of F
@@ -151,29 +238,13 @@ impl<M: EnergyDensity> EnergyDensity for AdOnly<M> {
     fn psi<T: crate::Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
         self.0.psi(f)
     }
-
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        first_piola(self, f)
-    }
-
-    fn tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD> {
-        tangent(self, f)
-    }
-
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        psi_stress_tangent(self, f)
-    }
+    // `evaluate` keeps its default: `ad::evaluate`.
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::density::EnergyDensityExt;
     use crate::energies::{Arap, Corotated, LinearElastic, NeoHookean, StVK, StableNeoHookean};
     use crate::{Lame, Real};
     use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};

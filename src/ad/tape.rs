@@ -472,22 +472,30 @@ fn finish_on<const K: usize>(
         }
         if f & HESS != 0 {
             let w = adj[i];
-            if n.haa != 0.0 {
-                add_square::<K>(h, ga, w * n.haa);
-            }
-            if n.hab != 0.0 {
-                add_outer::<K>(h, ga, gb, w * n.hab);
-            }
-            if n.hbb != 0.0 {
-                add_square::<K>(h, gb, w * n.hbb);
+            if n.a == n.b {
+                // φ(u, u), e.g. u · u: one square, (haa + 2 hab + hbb) ∇u∇uᵀ.
+                let s = n.haa + 2.0 * n.hab + n.hbb;
+                if s != 0.0 {
+                    add_square::<K>(h, ga, w * s);
+                }
+            } else {
+                if n.haa != 0.0 {
+                    add_square::<K>(h, ga, w * n.haa);
+                }
+                if n.hab != 0.0 {
+                    add_outer::<K>(h, ga, gb, w * n.hab);
+                }
+                if n.hbb != 0.0 {
+                    add_square::<K>(h, gb, w * n.hbb);
+                }
             }
         }
     }
-    // Accumulated on the full square; mirrored from the lower triangle so
-    // that the result is exactly symmetric.
+    // Accumulated on the lower triangle (i ≥ j) only; mirrored so that the
+    // result is exactly symmetric.
     for j in 0..K {
         for i in 0..j {
-            h[i * K + j] = h[j * K + i];
+            h[j * K + i] = h[i * K + j];
         }
     }
 }
@@ -498,7 +506,7 @@ fn dense_row<const K: usize>(grads: &[f64], j: usize) -> &[f64; K] {
     grads[j * K..j * K + K].try_into().expect("K entries")
 }
 
-/// H += s u uᵀ (H column-major, K × K).
+/// H += s u uᵀ on the lower triangle (H column-major, K × K).
 #[inline(always)]
 fn add_square<const K: usize>(h: &mut [f64], u: Grad<'_, K>, s: f64) {
     match u {
@@ -506,36 +514,40 @@ fn add_square<const K: usize>(h: &mut [f64], u: Grad<'_, K>, s: f64) {
         Grad::Dense(p) => {
             for (j, col) in h.chunks_exact_mut(K).enumerate() {
                 let sj = s * p[j];
-                for (hij, pi) in col.iter_mut().zip(p) {
-                    *hij += pi * sj;
+                if sj != 0.0 {
+                    for (hij, pi) in col[j..].iter_mut().zip(&p[j..]) {
+                        *hij += pi * sj;
+                    }
                 }
             }
         }
     }
 }
 
-/// H += s (u vᵀ + v uᵀ) (H column-major, K × K).
+/// H += s (u vᵀ + v uᵀ) on the lower triangle (H column-major, K × K).
 #[inline(always)]
 fn add_outer<const K: usize>(h: &mut [f64], u: Grad<'_, K>, v: Grad<'_, K>, s: f64) {
     match (u, v) {
         (Grad::Unit(k, a), Grad::Unit(l, b)) => {
             let x = s * a * b;
-            h[k * K + l] += x;
-            h[l * K + k] += x;
+            let (r, c) = if k >= l { (k, l) } else { (l, k) };
+            h[c * K + r] += if k == l { 2.0 * x } else { x };
         }
         (Grad::Unit(k, a), Grad::Dense(d)) | (Grad::Dense(d), Grad::Unit(k, a)) => {
-            // column k and row k
+            // column k (rows ≥ k) and row k (columns < k); (k, k) twice.
             let sa = s * a;
-            for (j, dj) in d.iter().enumerate() {
-                let x = sa * dj;
-                h[k * K + j] += x;
-                h[j * K + k] += x;
+            for (j, dj) in d.iter().enumerate().take(k) {
+                h[j * K + k] += sa * dj;
+            }
+            h[k * K + k] += 2.0 * sa * d[k];
+            for (j, dj) in d.iter().enumerate().skip(k + 1) {
+                h[k * K + j] += sa * dj;
             }
         }
         (Grad::Dense(p), Grad::Dense(q)) => {
             for (j, col) in h.chunks_exact_mut(K).enumerate() {
                 let (pj, qj) = (s * p[j], s * q[j]);
-                for ((hij, pi), qi) in col.iter_mut().zip(p).zip(q) {
+                for ((hij, pi), qi) in col[j..].iter_mut().zip(&p[j..]).zip(&q[j..]) {
                     *hij += pi * qj + qi * pj;
                 }
             }

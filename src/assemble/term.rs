@@ -21,6 +21,7 @@
 //! stencil, evaluated with rayon.
 
 use crate::error::{Error, Result};
+use crate::evaluation::Need;
 use crate::projection::Projection;
 use crate::stencil::{AssertCoords, Stencil};
 use nalgebra::Vector3;
@@ -142,9 +143,9 @@ pub fn gather_vertices<const N: usize>(x: &[f64], vertices: &[usize; N]) -> [Vec
 ///
 /// Element e is `stencils[e]` acting on vertices `indices[e]`; its local
 /// coordinates are ordered vertex-major (x of `indices[e][0]`, y, z, x of
-/// `indices[e][1]`, …), as [`Stencil`] expects. Gradients and Hessians come
-/// from the stencil (AD or its hand-coded override); projected Hessians from
-/// [`Stencil::projected_hessian`].
+/// `indices[e][1]`, …), as [`Stencil`] expects. Gradients and (projected)
+/// Hessians come from one [`Stencil::evaluate`] call per element (AD, or
+/// the stencil's hand-coded kernel).
 ///
 /// ```
 /// use ergon::prelude::*;
@@ -265,7 +266,8 @@ impl<S: Stencil<N, K>, const N: usize, const K: usize> Term for Elements<S, N, K
         out.par_chunks_exact_mut(K)
             .zip(self.stencils.par_iter().zip(self.indices.par_iter()))
             .for_each(|(g, (s, idx))| {
-                g.copy_from_slice(s.gradient(&gather_vertices(x, idx)).as_slice());
+                let e = s.evaluate(&gather_vertices(x, idx), Need::Gradient);
+                g.copy_from_slice(e.gradient.as_slice());
             });
     }
 
@@ -284,9 +286,9 @@ impl<S: Stencil<N, K>, const N: usize, const K: usize> Term for Elements<S, N, K
             .zip(hessians.par_chunks_exact_mut(p))
             .zip(self.stencils.par_iter().zip(self.indices.par_iter()))
             .for_each(|((g, h), (s, idx))| {
-                let (ge, he) = s.gradient_projected_hessian(&gather_vertices(x, idx), projection);
-                g.copy_from_slice(ge.as_slice());
-                pack_lower(&he, h);
+                let e = s.evaluate(&gather_vertices(x, idx), Need::Hessian(projection));
+                g.copy_from_slice(e.gradient.as_slice());
+                pack_lower(&e.hessian, h);
             });
     }
 }

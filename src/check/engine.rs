@@ -31,6 +31,11 @@ pub(crate) trait Target {
     fn combined(&self, x: &[f64]) -> Option<(&'static str, f64, DVector<f64>, DMatrix<f64>)>;
     /// (E, g, H) by AD.
     fn ad(&self, x: &[f64]) -> (f64, DVector<f64>, DMatrix<f64>);
+    /// `true` when the provided gradient and Hessian are bit-identical to
+    /// the AD default's (`ad::evaluate` / `ad::evaluate_stencil` at the
+    /// same request): the code under test is ψ- (or E-) only, and its rows
+    /// against AD compare AD with itself.
+    fn is_ad_default(&self, x: &[f64]) -> bool;
     /// Name of coordinate i, e.g. `x1.y`, `F[(0,1)]`.
     fn coordinate_name(&self, i: usize) -> String;
     /// Name of gradient entry i, e.g. `gradient[4] (x1.y)`, `P[(0,1)]`.
@@ -339,6 +344,15 @@ fn evaluate_at_point(t: &dyn Target, x: &[f64], r: &mut Report) -> Option<AtPoin
         r.status = status;
         return None;
     }
+    r.ad_default = t.is_ad_default(x);
+    if r.ad_default {
+        r.notes.push(
+            "the derivatives are the AD default (nothing hand-coded: bit-identical to `ad::evaluate`), \
+             so the rows against AD compare AD with itself and are NOT an independent check; \
+             the finite-difference and Taylor rows are"
+                .to_string(),
+        );
+    }
     Some(AtPoint {
         e0,
         g,
@@ -400,15 +414,6 @@ fn check_combined(
         found.failures.push(format!(
             "`{name}` disagrees with the separate methods: {part} differs by {worst:.3e} (relative) > {:.1e}",
             o.ad_tolerance
-        ));
-    }
-    // Bit-identical to AD while the separate Hessian is not: the combined
-    // method is the AD default, and the hand-coded Hessian goes unused
-    // by everything that calls the combined method.
-    if h_c == p.h_ad && p.h != p.h_ad {
-        r.notes.push(format!(
-            "`{name}` is AD's while the separate Hessian is hand-coded: elements call `{name}`, \
-             so they do not use the hand-coded Hessian; override `{name}` too"
         ));
     }
 }

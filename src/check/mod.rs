@@ -14,8 +14,19 @@
 //!         let dj = det(f) - 1.0;
 //!         (first_invariant(f) - D as f64) * (0.5 * self.mu) + dj * dj * (0.5 * self.lambda)
 //!     }
-//!     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-//!         f * self.mu + cofactor(f) * (self.lambda * (det(f) - 1.0))
+//!     // A hand-coded P; the energy and the tangent are left to AD.
+//!     fn evaluate<const D: usize, const DD: usize>(
+//!         &self,
+//!         f: &SMatrix<f64, D, D>,
+//!         need: Need,
+//!     ) -> DensityEvaluation<D, DD> {
+//!         match need {
+//!             Need::Gradient => Evaluation::with_gradient(
+//!                 self.psi(f),
+//!                 f * self.mu + cofactor(f) * (self.lambda * (det(f) - 1.0)),
+//!             ),
+//!             _ => ad::evaluate(self, f, need),
+//!         }
 //!     }
 //! }
 //!
@@ -37,9 +48,19 @@
 //!         let dj = det(f) - 1.0;
 //!         (first_invariant(f) - D as f64) * (0.5 * self.mu) + dj * dj * (0.5 * self.lambda)
 //!     }
-//!     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+//!     fn evaluate<const D: usize, const DD: usize>(
+//!         &self,
+//!         f: &SMatrix<f64, D, D>,
+//!         need: Need,
+//!     ) -> DensityEvaluation<D, DD> {
 //!         let f_inv_t = inverse(f).unwrap().transpose();
-//!         f * self.mu + f_inv_t * (self.lambda * (det(f) - 1.0)) // should be cof F
+//!         match need {
+//!             Need::Gradient => Evaluation::with_gradient(
+//!                 self.psi(f),
+//!                 f * self.mu + f_inv_t * (self.lambda * (det(f) - 1.0)), // should be cof F
+//!             ),
+//!             _ => ad::evaluate(self, f, need),
+//!         }
 //!     }
 //! }
 //!
@@ -56,7 +77,7 @@
 //!
 //! At the point x (vec F for a density, the `K` vertex coordinates for a
 //! stencil) with the provided E, g (P) and H (∂P/∂F), i.e. whatever the
-//! type implements, hand-coded or the AD default:
+//! type's `evaluate` returns, hand-coded or the AD default:
 //!
 //! | check | measure | default tolerance |
 //! |---|---|---|
@@ -65,7 +86,7 @@
 //! | Hessian vs AD | max ‖H − H_AD‖ / s_H | 10⁻⁸ |
 //! | Hessian vs FD | max ‖H − H_FD‖ / s_H, H_FD central differences of the provided g | 10⁻⁶ |
 //! | Hessian asymmetry | max ‖H − Hᵀ‖ / s_H | 10⁻⁸ |
-//! | combined method | `psi_stress_tangent` / `energy_gradient_hessian` vs the separate methods | 10⁻⁸ |
+//! | full evaluation | `evaluate(Need::Hessian(None))` (what elements call) vs `evaluate(Need::Gradient)` and the Hessian above | 10⁻⁸ |
 //! | Taylor, gradient | \|E(x + εd) − E(x) − ε g·d\| = O(ε²) | observed order ≥ 1.8 |
 //! | Taylor, Hessian | ‖g(x + εd) − g(x) − ε H d‖₂ = O(ε²) | observed order ≥ 1.8 |
 //!
@@ -89,6 +110,12 @@
 //! from the origin) is *at round-off* and gives no order; a
 //! test whose remainders are all at round-off (an energy exactly quadratic
 //! along d, say) passes. Steps where E(x + εd) = +∞ are skipped.
+//!
+//! For a target whose derivatives are the AD default (a ψ-only material, an
+//! E-only stencil: `evaluate` bit-identical to [`crate::ad::evaluate`]),
+//! [`Report::ad_default`] is set and a note says plainly that the rows
+//! against AD compare AD with itself and are not an independent check; the
+//! finite-difference and Taylor rows still run and are.
 //!
 //! Nothing panics on a bad energy: a NaN anywhere (at x or at a step) is
 //! [`Status::NaN`], E(x) = +∞ is [`Status::Inadmissible`], a panic inside
@@ -205,8 +232,8 @@ impl sealed::Sealed for Matrix3<f64> {
     }
 }
 
-/// Checks P = `first_piola`, ∂P/∂F = `tangent` and `psi_stress_tangent` of
-/// `material` at `f` (2×2 or 3×3) with default [`Options`].
+/// Checks `evaluate` of `material` (P from `Need::Gradient`, ∂P/∂F and the
+/// full evaluation from `Need::Hessian(Projection::None)`) at `f` (2×2 or 3×3) with default [`Options`].
 pub fn density<M: EnergyDensity, F: DeformationGradient>(material: &M, f: &F) -> Report {
     density_with(material, f, &Options::default())
 }
@@ -220,8 +247,7 @@ pub fn density_with<M: EnergyDensity, F: DeformationGradient>(
     f.check_density(material, options)
 }
 
-/// Checks `gradient`, `hessian` and `energy_gradient_hessian` of a
-/// stencil at vertex positions `x` with default [`Options`].
+/// Checks `evaluate` of a stencil (gradient, Hessian, full evaluation) at vertex positions `x` with default [`Options`].
 pub fn stencil<S: Stencil<N, K>, const N: usize, const K: usize>(
     stencil: &S,
     x: &[Vector3<f64>; N],

@@ -160,18 +160,24 @@ pub struct Report {
     /// max |H_ij − H_ji| / scale of the provided Hessian (entry (i, j), with
     /// `ad` the AD value of H_ij and `fd` that of FD).
     pub hessian_asymmetry: Discrepancy,
-    /// For the combined method (`psi_stress_tangent` /
-    /// `energy_gradient_hessian`): its largest relative disagreement with
-    /// the separate methods; `None` when there is none to check.
+    /// For the full evaluation (`evaluate` with `Need::Hessian(None)`,
+    /// what elements call): its largest relative disagreement with the
+    /// gradient-only evaluation and with the Hessian reported above; `None`
+    /// when there is none to check.
     pub combined: Option<f64>,
+    /// `true` when the provided derivatives are bit-identical to the AD
+    /// default (a ψ-only material, an E-only stencil): the rows against AD
+    /// are then not an independent check (a note says so), the
+    /// finite-difference and Taylor rows still are.
+    pub ad_default: bool,
     /// |E(x + εd) − E(x) − ε g·d| = O(ε²), with the provided gradient g.
     pub gradient_taylor: Taylor,
     /// ‖g(x + εd) − g(x) − ε H d‖₂ = O(ε²), with the provided g and H.
     pub hessian_taylor: Taylor,
     /// One readable line per failed check.
     pub failures: Vec<String>,
-    /// Remarks that are not failures, e.g. a hand-coded Hessian that the
-    /// combined method (what elements call) does not use.
+    /// Remarks that are not failures, e.g. that the rows against AD are not
+    /// independent for an AD-default target.
     pub notes: Vec<String>,
     /// The options (tolerances, steps, direction) the check ran with.
     pub options: Options,
@@ -188,6 +194,7 @@ impl Report {
             hessian: Comparison::default(),
             hessian_asymmetry: Discrepancy::default(),
             combined: None,
+            ad_default: false,
             gradient_taylor: Taylor::default(),
             hessian_taylor: Taylor::default(),
             failures: Vec::new(),
@@ -319,7 +326,7 @@ impl fmt::Display for Report {
                 error: Some(c),
                 worst: None,
             };
-            write_discrepancy(f, "combined vs separate", &d, o.ad_tolerance)?;
+            write_discrepancy(f, "evaluate(Hessian) vs separate", &d, o.ad_tolerance)?;
         }
         write_taylor(f, "Taylor gradient", &self.gradient_taylor, o.min_order)?;
         write_taylor(f, "Taylor Hessian", &self.hessian_taylor, o.min_order)?;

@@ -2,8 +2,10 @@
 
 use super::engine::Target;
 use crate::ad;
-use crate::density::EnergyDensity;
-use crate::stencil::{unflatten, Stencil};
+use crate::density::{EnergyDensity, EnergyDensityExt};
+use crate::evaluation::Need;
+use crate::projection::Projection;
+use crate::stencil::{unflatten, Stencil, StencilExt};
 use crate::tri3::Tri3;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2, Vector3};
 
@@ -94,7 +96,7 @@ impl<M: EnergyDensity, const D: usize, const DD: usize> Target for DensityTarget
     fn combined(&self, x: &[f64]) -> Option<(&'static str, f64, DVector<f64>, DMatrix<f64>)> {
         let (psi, p, a) = self.0.psi_stress_tangent::<D, DD>(&Self::f(x));
         Some((
-            "psi_stress_tangent",
+            "evaluate(Need::Hessian(Projection::None))",
             psi,
             vector(p.as_slice()),
             matrix(DD, a.as_slice()),
@@ -103,6 +105,9 @@ impl<M: EnergyDensity, const D: usize, const DD: usize> Target for DensityTarget
     fn ad(&self, x: &[f64]) -> (f64, DVector<f64>, DMatrix<f64>) {
         let (psi, p, a) = ad::psi_stress_tangent::<M, D, DD>(self.0, &Self::f(x));
         (psi, vector(p.as_slice()), matrix(DD, a.as_slice()))
+    }
+    fn is_ad_default(&self, x: &[f64]) -> bool {
+        density_is_ad_default::<M, D, DD>(self.0, &Self::f(x))
     }
     fn coordinate_name(&self, i: usize) -> String {
         format!("F[({},{})]", i % D, i / D)
@@ -113,6 +118,17 @@ impl<M: EnergyDensity, const D: usize, const DD: usize> Target for DensityTarget
     fn hessian_name(&self, i: usize, j: usize) -> String {
         format!("dP[({},{})]/dF[({},{})]", i % D, i / D, j % D, j / D)
     }
+}
+
+/// `evaluate` of `m` is bit-identical to `ad::evaluate` at `f` (gradient
+/// and exact Hessian requests).
+fn density_is_ad_default<M: EnergyDensity, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+) -> bool {
+    let exact = Need::Hessian(Projection::None);
+    m.evaluate::<D, DD>(f, Need::Gradient) == ad::evaluate(m, f, Need::Gradient)
+        && m.evaluate::<D, DD>(f, exact) == ad::evaluate(m, f, exact)
 }
 
 fn point_coordinate(i: usize, dim: usize) -> String {
@@ -153,7 +169,7 @@ impl<S: Stencil<N, K>, const N: usize, const K: usize> Target for StencilTarget<
     fn combined(&self, x: &[f64]) -> Option<(&'static str, f64, DVector<f64>, DMatrix<f64>)> {
         let (e, g, h) = self.0.energy_gradient_hessian(&Self::points(x));
         Some((
-            "energy_gradient_hessian",
+            "evaluate(Need::Hessian(Projection::None))",
             e,
             vector(g.as_slice()),
             matrix(K, h.as_slice()),
@@ -162,6 +178,12 @@ impl<S: Stencil<N, K>, const N: usize, const K: usize> Target for StencilTarget<
     fn ad(&self, x: &[f64]) -> (f64, DVector<f64>, DMatrix<f64>) {
         let (e, g, h) = ad::stencil_energy_gradient_hessian(self.0, &Self::points(x));
         (e, vector(g.as_slice()), matrix(K, h.as_slice()))
+    }
+    fn is_ad_default(&self, x: &[f64]) -> bool {
+        let p = Self::points(x);
+        let exact = Need::Hessian(Projection::None);
+        self.0.evaluate(&p, Need::Gradient) == ad::evaluate_stencil(self.0, &p, Need::Gradient)
+            && self.0.evaluate(&p, exact) == ad::evaluate_stencil(self.0, &p, exact)
     }
     fn coordinate_name(&self, i: usize) -> String {
         point_coordinate(i, 3)
@@ -214,6 +236,10 @@ impl<M: EnergyDensity> Target for Tri3Target<'_, M> {
         let q = SVector::<f64, 6>::from_column_slice(x);
         let (e, g, h) = num_dual::hessian(|q| self.0.energy(&tri_points(q.as_slice())), &q);
         (e, vector(g.as_slice()), matrix(6, h.as_slice()))
+    }
+    fn is_ad_default(&self, x: &[f64]) -> bool {
+        let f = self.0.deformation_gradient(&tri_points(x));
+        density_is_ad_default::<M, 2, 4>(self.0.material(), &f)
     }
     fn coordinate_name(&self, i: usize) -> String {
         point_coordinate(i, 2)

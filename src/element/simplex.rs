@@ -8,7 +8,9 @@
 //!
 //! ∂W/∂xₐ = V P gₐ,  ∂²W/∂xₐᵢ∂x_bk = V Σⱼₗ (∂Pᵢⱼ/∂F_kl) gₐⱼ g_bl.
 
+use crate::density::EnergyDensity;
 use crate::error::{ensure_finite, Error, Result};
+use crate::evaluation::{Evaluation, Need};
 use crate::math::{det, inverse, AssertDim, AssertSquare};
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector};
@@ -67,6 +69,28 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
     #[inline]
     pub fn deformation_gradient<T: Real>(&self, x: &[SVector<T, D>; N]) -> SMatrix<T, D, D> {
         SMatrix::from_fn(|i, j| (0..N).fold(T::zero(), |s, a| s + x[a][i] * self.grads[a][j]))
+    }
+
+    /// W = V ψ, ∂W/∂x = V Bᵀ vec(P) and ∂²W/∂x² = V Bᵀ Ã B from ONE call
+    /// to `material.evaluate(f, need)` (Ã its possibly projected tangent).
+    #[inline]
+    pub fn evaluate<M: EnergyDensity, const DD: usize, const K: usize>(
+        &self,
+        material: &M,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> Evaluation<SVector<f64, K>, SMatrix<f64, K, K>> {
+        let e = material.evaluate::<D, DD>(f, need);
+        let value = e.value * self.measure;
+        match need {
+            Need::Energy => Evaluation::value_only(value),
+            Need::Gradient => Evaluation::with_gradient(value, self.gradient(&e.gradient)),
+            Need::Hessian(_) => Evaluation {
+                value,
+                gradient: self.gradient(&e.gradient),
+                hessian: self.hessian(&e.hessian),
+            },
+        }
     }
 
     /// ∂W/∂x = V Bᵀ vec(P), in vertex-major order.

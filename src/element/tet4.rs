@@ -2,11 +2,11 @@
 
 use crate::density::EnergyDensity;
 use crate::error::Result;
-use crate::projection::Projection;
+use crate::evaluation::{Need, StencilEvaluation};
 use crate::scalar::Real;
 use crate::simplex::Simplex;
 use crate::stencil::Stencil;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 /// A linear (4-node) tetrahedron with material `M`: W(x) = V ψ(F(x)),
 /// F = Ds Dm⁻¹, Ds = [x₁ − x₀, x₂ − x₀, x₃ − x₀], V the rest volume.
@@ -74,52 +74,13 @@ impl<M: EnergyDensity> Stencil<4, 12> for Tet4<M> {
         self.material.psi(&self.deformation_gradient(x)) * self.simplex.measure
     }
 
-    fn gradient(&self, x: &[Vector3<f64>; 4]) -> SVector<f64, 12> {
-        let p = self.material.first_piola(&self.deformation_gradient(x));
-        self.simplex.gradient(&p)
-    }
-
-    fn hessian(&self, x: &[Vector3<f64>; 4]) -> SMatrix<f64, 12, 12> {
-        let a: SMatrix<f64, 9, 9> = self.material.tangent(&self.deformation_gradient(x));
-        self.simplex.hessian(&a)
-    }
-
-    fn energy_gradient_hessian(
-        &self,
-        x: &[Vector3<f64>; 4],
-    ) -> (f64, SVector<f64, 12>, SMatrix<f64, 12, 12>) {
-        let (psi, p, a) = self
-            .material
-            .psi_stress_tangent::<3, 9>(&self.deformation_gradient(x));
-        (
-            psi * self.simplex.measure,
-            self.simplex.gradient(&p),
-            self.simplex.hessian(&a),
-        )
-    }
-
-    /// V Bᵀ Ã B with Ã the material's projected tangent: PSD when Ã is, so
-    /// the projection costs a 9 × 9 (analytic for the built-in materials)
-    /// instead of a 12 × 12 eigenproblem.
-    fn projected_hessian(
-        &self,
-        x: &[Vector3<f64>; 4],
-        projection: Projection,
-    ) -> SMatrix<f64, 12, 12> {
-        let a: SMatrix<f64, 9, 9> = self
-            .material
-            .projected_tangent(&self.deformation_gradient(x), projection);
-        self.simplex.hessian(&a)
-    }
-
-    fn gradient_projected_hessian(
-        &self,
-        x: &[Vector3<f64>; 4],
-        projection: Projection,
-    ) -> (SVector<f64, 12>, SMatrix<f64, 12, 12>) {
-        let f = self.deformation_gradient(x);
-        let p = self.material.first_piola(&f);
-        let a: SMatrix<f64, 9, 9> = self.material.projected_tangent(&f, projection);
-        (self.simplex.gradient(&p), self.simplex.hessian(&a))
+    /// One call to the material's [`EnergyDensity::evaluate`] at F, mapped
+    /// to the 12 coordinates: W = V ψ, ∂W/∂x = V Bᵀ vec(P) and
+    /// ∂²W/∂x² = V Bᵀ Ã B with Ã the material's (projected) tangent — PSD
+    /// when Ã is, so the projection costs a 9 × 9 test (analytic for the
+    /// built-in materials) instead of a 12 × 12 eigenproblem.
+    fn evaluate(&self, x: &[Vector3<f64>; 4], need: Need) -> StencilEvaluation<12> {
+        self.simplex
+            .evaluate::<M, 9, 12>(&self.material, &self.deformation_gradient(x), need)
     }
 }

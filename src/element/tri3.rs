@@ -2,6 +2,8 @@
 
 use crate::density::EnergyDensity;
 use crate::error::Result;
+use crate::evaluation::{Need, StencilEvaluation};
+use crate::projection::Projection;
 use crate::scalar::Real;
 use crate::simplex::Simplex;
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
@@ -46,15 +48,21 @@ impl<M: EnergyDensity> Tri3<M> {
         self.material.psi(&self.deformation_gradient(x)) * self.simplex.measure
     }
 
+    /// W, ∂W/∂x and the (projected) ∂²W/∂x² as `need` says, from one
+    /// call to the material's [`EnergyDensity::evaluate`] (as for
+    /// [`crate::Tet4`]).
+    pub fn evaluate(&self, x: &[Vector2<f64>; 3], need: Need) -> StencilEvaluation<6> {
+        self.simplex
+            .evaluate::<M, 4, 6>(&self.material, &self.deformation_gradient(x), need)
+    }
+
     /// ∂W/∂x (6 entries).
     pub fn gradient(&self, x: &[Vector2<f64>; 3]) -> SVector<f64, 6> {
-        let p = self.material.first_piola(&self.deformation_gradient(x));
-        self.simplex.gradient(&p)
+        self.evaluate(x, Need::Gradient).gradient
     }
 
     /// ∂²W/∂x² (6 × 6).
     pub fn hessian(&self, x: &[Vector2<f64>; 3]) -> SMatrix<f64, 6, 6> {
-        let a: SMatrix<f64, 4, 4> = self.material.tangent(&self.deformation_gradient(x));
-        self.simplex.hessian(&a)
+        self.evaluate(x, Need::Hessian(Projection::None)).hessian
     }
 }

@@ -1,26 +1,50 @@
 //! Hyperelastic energy densities ψ(F).
 
 use crate::ad;
-use crate::projection::{project_symmetric, Projection};
+use crate::evaluation::{DensityEvaluation, Need};
+use crate::math::AssertDim;
+use crate::projection::Projection;
 use crate::scalar::Real;
 use nalgebra::SMatrix;
 
 /// A hyperelastic strain-energy density ψ(F): energy per unit rest volume
 /// as a function of the deformation gradient F = ∂x/∂X.
 ///
-/// Implement [`psi`](Self::psi) once, generic over the scalar `T` and the
-/// dimension `D` (2 for plane-strain triangles, 3 for tetrahedra). The first
-/// Piola–Kirchhoff stress P = ∂ψ/∂F and the tangent ∂P/∂F then come from
-/// dual-number AD ([`crate::ad`]); override them with closed forms when speed
-/// matters and verify the overrides with [`crate::check`].
+/// # The shape of the trait: ψ, and at most one fused override
+///
+/// - [`psi`](Self::psi) (required) is ψ(F), written once, generic over the
+///   scalar `T` and the dimension `D` (2 for plane-strain triangles, 3 for
+///   tetrahedra).
+/// - [`evaluate`](Self::evaluate) (optional) is the one call elements make:
+///   given F and a [`Need`] (`Energy`, `Gradient`, or `Hessian(projection)`)
+///   it returns ψ and, as far as asked, P = ∂ψ/∂F and the tangent ∂P/∂F,
+///   projected positive semi-definite as asked, all together in a
+///   [`DensityEvaluation`]. The default is ONE AD pass over the D² entries
+///   of F (a tape giving ψ, P and ∂P/∂F together, [`ad::evaluate`]) and a
+///   numeric projection that first tries a cheap exact PSD test
+///   ([`crate::projection::project_symmetric`]). A hand-coded material
+///   overrides this single method, sharing J, F⁻¹, … between the parts.
+///
+/// There is nothing else to override, so a material cannot get a slow path
+/// by forgetting a method: the conveniences `first_piola`, `tangent`,
+/// `psi_stress_tangent` and `projected_tangent` live in [`EnergyDensityExt`]
+/// (implemented for every density, not overridable) and all go through
+/// `evaluate`. An explicit or MPM path that needs only P calls
+/// `first_piola`, i.e. `evaluate(f, Need::Gradient)`, which for the AD
+/// default is a first-order pass only.
+///
+/// Wrappers (`IsotropicDensity` models via their blanket impl, and any
+/// other family of densities that is differentiated elsewhere — principal
+/// stretches, anisotropic invariants) implement `evaluate` once for the
+/// whole family.
 ///
 /// Matrices are indexed as in nalgebra; the tangent uses nalgebra's
 /// column-major `vec`: `tangent[(i + D j, k + D l)] = ∂P_ij/∂F_kl`.
 ///
 /// States where the model is undefined (J = det F ≤ 0 for a model with
 /// ln J) must return ψ = +∞ rather than NaN, so that a line search can reject
-/// them. Derivatives at such states are not defined; the built-in closed forms
-/// return zeros there, as AD of the constant +∞ does.
+/// them. Derivatives at such states are not defined; `evaluate` returns
+/// zeros there, as AD of the constant +∞ does.
 ///
 /// ```
 /// use ergon::prelude::*;
@@ -40,67 +64,79 @@ use nalgebra::SMatrix;
 ///
 /// let m = MyNeoHookean { mu: 1.0, lambda: 2.0 };
 /// let f = Matrix3::new(1.1, 0.1, 0.0, 0.0, 0.9, 0.0, 0.0, 0.0, 1.0);
-/// let p = m.first_piola(&f);                        // AD
-/// let a: SMatrix<f64, 9, 9> = m.tangent(&f);        // AD
-/// assert!((a - a.transpose()).norm() < 1e-12 && p.norm() > 0.0);
+/// // What an element calls: ψ, P and the Abs-projected tangent, one AD pass.
+/// let e = m.evaluate::<3, 9>(&f, Need::Hessian(Projection::Abs));
+/// let p = m.first_piola(&f);                        // P alone (first-order AD)
+/// assert!((e.gradient - p).norm() < 1e-12 * p.norm());
+/// assert!((e.hessian - e.hessian.transpose()).norm() == 0.0);
 /// ```
 pub trait EnergyDensity: Send + Sync {
     /// The energy density ψ(F) (per unit rest volume or area).
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T;
 
-    /// First Piola–Kirchhoff stress P = ∂ψ/∂F. AD unless overridden.
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D>
+    /// ψ and, as `need` says, P = ∂ψ/∂F and the (projected) tangent ∂P/∂F
+    /// (`DD` must be `D * D`): the one call elements make. The default is
+    /// [`ad::evaluate`]: one AD pass, then the numeric projection with its
+    /// PSD test. Parts not asked for are zero.
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD>
     where
         Self: Sized,
     {
-        ad::first_piola(self, f)
+        ad::evaluate(self, f, need)
+    }
+}
+
+/// Conveniences over [`EnergyDensity::evaluate`], implemented for every
+/// density (and not overridable, so that they always agree with what
+/// elements use).
+pub trait EnergyDensityExt: EnergyDensity + Sized {
+    /// First Piola–Kirchhoff stress P = ∂ψ/∂F: `evaluate(f, Need::Gradient)`.
+    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+        let () = AssertDim::<D>::OK;
+        if D == 2 {
+            let f2 = SMatrix::<f64, 2, 2>::from_column_slice(f.as_slice());
+            let p = self.evaluate::<2, 4>(&f2, Need::Gradient).gradient;
+            SMatrix::from_column_slice(p.as_slice())
+        } else {
+            let f3 = SMatrix::<f64, 3, 3>::from_column_slice(f.as_slice());
+            let p = self.evaluate::<3, 9>(&f3, Need::Gradient).gradient;
+            SMatrix::from_column_slice(p.as_slice())
+        }
     }
 
     /// Tangent ∂P/∂F = ∂²ψ/∂F² as a `D² × D²` matrix in column-major `vec`
-    /// order (`DD` must be `D * D`). AD unless overridden.
+    /// order (`DD` must be `D * D`): `evaluate(f, Need::Hessian(None))`.
     fn tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD>
-    where
-        Self: Sized,
-    {
-        ad::tangent(self, f)
+    ) -> SMatrix<f64, DD, DD> {
+        self.evaluate::<D, DD>(f, Need::Hessian(Projection::None))
+            .hessian
     }
 
-    /// ψ, P and ∂P/∂F together: what elements call to build a Hessian. The
-    /// default is one second-order AD pass ([`ad::psi_stress_tangent`]),
-    /// whatever the methods above do, so that a material written as ψ alone
-    /// pays for one pass, not three.
-    ///
-    /// A material with a hand-coded [`tangent`](Self::tangent) overrides
-    /// this method too (with its closed forms, or simply
-    /// `(self.psi(f), self.first_piola(f), self.tangent(f))`); otherwise
-    /// its Hessians keep coming from AD — still correct, only slower.
+    /// ψ, P and ∂P/∂F together: `evaluate(f, Need::Hessian(None))`.
     fn psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>)
-    where
-        Self: Sized,
-    {
-        ad::psi_stress_tangent(self, f)
+    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+        let e = self.evaluate::<D, DD>(f, Need::Hessian(Projection::None));
+        (e.value, e.gradient, e.hessian)
     }
 
-    /// The tangent ∂P/∂F made positive semi-definite as `projection` says
-    /// (then every element Hessian V Bᵀ A B built from it is PSD too). The
-    /// default projects the `D² × D²` [`tangent`](Self::tangent) numerically
-    /// ([`project_symmetric`]); the built-in isotropic materials override it
-    /// with their analytic eigensystems
-    /// ([`crate::projection::project_isotropic_tangent`]).
+    /// The tangent made positive semi-definite as `projection` says (then
+    /// every element Hessian V Bᵀ A B built from it is PSD too):
+    /// `evaluate(f, Need::Hessian(projection))`.
     fn projected_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         projection: Projection,
-    ) -> SMatrix<f64, DD, DD>
-    where
-        Self: Sized,
-    {
-        project_symmetric(&self.tangent::<D, DD>(f), projection)
+    ) -> SMatrix<f64, DD, DD> {
+        self.evaluate::<D, DD>(f, Need::Hessian(projection)).hessian
     }
 }
+
+impl<M: EnergyDensity> EnergyDensityExt for M {}

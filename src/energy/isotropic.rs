@@ -53,13 +53,14 @@
 //!
 //! let m = MyNeoHookean { mu: 1.0, lambda: 2.0 };
 //! let f = Matrix3::new(1.1, 0.1, 0.0, 0.0, 0.9, 0.0, 0.0, 0.0, 1.0);
-//! let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&f); // invariant-space AD
+//! let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&f); // invariant-space AD (`evaluate`)
 //! let (psi_f, p_f, a_f) = ergon::ad::psi_stress_tangent::<_, 3, 9>(&m, &f); // AD over F
 //! assert!((psi - psi_f).abs() < 1e-14 && (p - p_f).norm() < 1e-13);
 //! assert!((a - a_f).norm() < 1e-12 * a.norm());
 //! ```
 
 use crate::density::EnergyDensity;
+use crate::evaluation::{DensityEvaluation, Evaluation, Need};
 use crate::math::{cofactor, det, AssertDim, AssertSquare};
 use crate::projection::{project_isotropic_tangent, project_symmetric, Projection, StretchHessian};
 use crate::scalar::Real;
@@ -256,62 +257,55 @@ impl<M: IsotropicDensity> EnergyDensity for M {
         self.psi_invariants(&Invariants::of(f))
     }
 
-    /// P = Σₐ ψ̂ₐ ∂Iₐ/∂F (first derivatives of ψ̂ by AD).
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// AD over (I₁, I₂, J) and the closed-form chain rule: first-order for
+    /// `Gradient`; for `Hessian(p)` one second-order pass shared by the
+    /// tangent and its analytic projection (3D; the numeric projection in
+    /// 2D).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
         let inv = Invariants::of(f);
-        let dim = inv.dim;
-        let (_, d) = num_dual::gradient(
-            |x| {
-                self.psi_invariants(&Invariants {
-                    i1: x[0],
-                    i2: x[1],
-                    j: x[2],
-                    dim,
-                })
-            },
-            &Vector3::new(inv.i1, inv.i2, inv.j),
-        );
-        combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d)
-    }
-
-    fn tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD> {
-        self.psi_stress_tangent(f).2
-    }
-
-    /// ψ, P and ∂P/∂F from one second-order AD pass over (I₁, I₂, J) and
-    /// the chain rule of the module documentation.
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let inv = Invariants::of(f);
-        chain_rule(f, &inv, invariant_derivatives(self, &inv))
-    }
-
-    /// The analytic eigensystem in 3D (module documentation), sharing one
-    /// AD pass with the tangent; the numeric projection in 2D.
-    fn projected_tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-        projection: Projection,
-    ) -> SMatrix<f64, DD, DD> {
-        if D != 3 {
-            return project_symmetric(&self.tangent::<D, DD>(f), projection);
-        }
-        let f3 = Matrix3::from_column_slice(f.as_slice());
-        let inv = Invariants::of(&f3);
+        let Some(projection) = need.hessian() else {
+            if need == Need::Energy {
+                return Evaluation::value_only(self.psi_invariants(&inv));
+            }
+            let dim = inv.dim;
+            let (psi, d) = num_dual::gradient(
+                |x| {
+                    self.psi_invariants(&Invariants {
+                        i1: x[0],
+                        i2: x[1],
+                        j: x[2],
+                        dim,
+                    })
+                },
+                &Vector3::new(inv.i1, inv.i2, inv.j),
+            );
+            let p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
+            return Evaluation::with_gradient(psi, p);
+        };
         let derivatives = invariant_derivatives(self, &inv);
-        let a = project_isotropic_tangent(
-            &f3,
-            projection,
-            true,
-            |s| stretch_hessian(&derivatives, s),
-            || chain_rule::<3, 9>(&f3, &inv, derivatives).2,
-        );
-        SMatrix::from_column_slice(a.as_slice())
+        let (value, gradient, a) = chain_rule::<D, DD>(f, &inv, derivatives);
+        let hessian = if D != 3 || projection == Projection::None {
+            project_symmetric(&a, projection)
+        } else {
+            let f3 = Matrix3::from_column_slice(f.as_slice());
+            let a = project_isotropic_tangent(
+                &f3,
+                projection,
+                true,
+                |s| stretch_hessian(&derivatives, s),
+                || SMatrix::<f64, 9, 9>::from_column_slice(a.as_slice()),
+            );
+            SMatrix::from_column_slice(a.as_slice())
+        };
+        Evaluation {
+            value,
+            gradient,
+            hessian,
+        }
     }
 }
 

@@ -4,6 +4,7 @@
 
 pub mod constraint;
 pub mod density;
+pub mod evaluation;
 pub mod isotropic;
 pub mod lame;
 pub mod math;

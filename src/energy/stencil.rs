@@ -1,17 +1,35 @@
 //! Discrete energies over a few vertices.
 
 use crate::ad;
-use crate::projection::{project_symmetric, Projection};
+use crate::evaluation::{Need, StencilEvaluation};
+use crate::projection::Projection;
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector, Vector3};
 
 /// A discrete energy over `N` vertices in 3D, with `K = 3N` coordinates
 /// (stable Rust cannot write `3 * N` in a type, hence two parameters).
 ///
-/// Implement [`energy`](Self::energy) once, generic over the scalar `T`; the
-/// gradient and Hessian come from dual-number AD unless overridden with a
-/// hand-coded kernel. Coordinates are ordered x0.x, x0.y, x0.z, x1.x, …; the
-/// forces on the vertices are the negative gradient.
+/// # The shape of the trait: E, and at most one fused override
+///
+/// - [`energy`](Self::energy) (required) is E(x), written once, generic
+///   over the scalar `T`.
+/// - [`evaluate`](Self::evaluate) (optional) is the one call the assembly
+///   makes: given the positions and a [`Need`] (`Energy`, `Gradient`, or
+///   `Hessian(projection)`) it returns E and, as far as asked, ∂E/∂x and
+///   ∂²E/∂x² (projected positive semi-definite as asked) together in a
+///   [`StencilEvaluation`]. The default is ONE AD pass over the K
+///   coordinates ([`ad::evaluate_stencil`]: a tape giving E, gradient and
+///   Hessian together) and the numeric projection with its cheap exact PSD
+///   test ([`crate::projection::project_symmetric`]). A hand-coded stencil
+///   overrides this single method.
+///
+/// Nothing else can be overridden: `gradient`, `hessian`,
+/// `energy_gradient_hessian`, `projected_hessian` and
+/// `gradient_projected_hessian` are conveniences in [`StencilExt`]
+/// (implemented for every stencil) that call `evaluate`.
+///
+/// Coordinates are ordered x0.x, x0.y, x0.z, x1.x, …; the forces on the
+/// vertices are the negative gradient.
 ///
 /// A stencil knows nothing about meshes: the vertex indices it acts on are
 /// stored by whoever holds the collection of stencils.
@@ -33,65 +51,71 @@ use nalgebra::{SMatrix, SVector, Vector3};
 /// let x = [Vector3::zeros(), Vector3::new(2.0, 0.0, 0.0)];
 /// let g = s.gradient(&x);                 // AD
 /// assert!((g[3] - 10.0).abs() < 1e-12);   // k (‖e‖ − L) along e
+/// // What Newton assembles: E, gradient and projected Hessian, one AD pass.
+/// let e = s.evaluate(&x, Need::Hessian(Projection::Abs));
+/// assert_eq!(e.gradient, g);
 /// ```
 pub trait Stencil<const N: usize, const K: usize>: Send + Sync {
     /// The energy of the stencil at vertex positions `x`.
     fn energy<T: Real>(&self, x: &[Vector3<T>; N]) -> T;
 
-    /// ∂E/∂x as a `K`-vector. AD unless overridden.
-    fn gradient(&self, x: &[Vector3<f64>; N]) -> SVector<f64, K>
+    /// E and, as `need` says, ∂E/∂x and the (projected) ∂²E/∂x²: the one
+    /// call the assembly makes. The default is [`ad::evaluate_stencil`]: one
+    /// AD pass, then the numeric projection with its PSD test. Parts not
+    /// asked for are zero.
+    fn evaluate(&self, x: &[Vector3<f64>; N], need: Need) -> StencilEvaluation<K>
     where
         Self: Sized,
     {
-        ad::stencil_gradient(self, x)
+        ad::evaluate_stencil(self, x, need)
+    }
+}
+
+/// Conveniences over [`Stencil::evaluate`], implemented for every stencil
+/// (and not overridable, so that they always agree with what the assembly
+/// uses).
+pub trait StencilExt<const N: usize, const K: usize>: Stencil<N, K> + Sized {
+    /// ∂E/∂x as a `K`-vector: `evaluate(x, Need::Gradient)`.
+    fn gradient(&self, x: &[Vector3<f64>; N]) -> SVector<f64, K> {
+        self.evaluate(x, Need::Gradient).gradient
     }
 
-    /// ∂²E/∂x² as a `K × K` matrix. AD unless overridden.
-    fn hessian(&self, x: &[Vector3<f64>; N]) -> SMatrix<f64, K, K>
-    where
-        Self: Sized,
-    {
-        ad::stencil_hessian(self, x)
+    /// ∂²E/∂x² as a `K × K` matrix: `evaluate(x, Need::Hessian(None))`.
+    fn hessian(&self, x: &[Vector3<f64>; N]) -> SMatrix<f64, K, K> {
+        self.evaluate(x, Need::Hessian(Projection::None)).hessian
     }
 
-    /// Energy, gradient and Hessian together. The default calls the three
-    /// methods above; override it when a kernel shares work between them.
+    /// Energy, gradient and Hessian together.
     fn energy_gradient_hessian(
         &self,
         x: &[Vector3<f64>; N],
-    ) -> (f64, SVector<f64, K>, SMatrix<f64, K, K>)
-    where
-        Self: Sized,
-    {
-        (self.energy(x), self.gradient(x), self.hessian(x))
+    ) -> (f64, SVector<f64, K>, SMatrix<f64, K, K>) {
+        let e = self.evaluate(x, Need::Hessian(Projection::None));
+        (e.value, e.gradient, e.hessian)
     }
 
-    /// The Hessian made positive semi-definite as `projection` says. The
-    /// default projects the `K × K` [`hessian`](Self::hessian) numerically
-    /// ([`project_symmetric`], with a cheap early-out for blocks that are
-    /// already PSD); override it when the eigensystem is known in closed
-    /// form (e.g. [`crate::Tet4`] projects the 9 × 9 material tangent).
-    fn projected_hessian(&self, x: &[Vector3<f64>; N], projection: Projection) -> SMatrix<f64, K, K>
-    where
-        Self: Sized,
-    {
-        project_symmetric(&self.hessian(x), projection)
+    /// The Hessian made positive semi-definite as `projection` says.
+    fn projected_hessian(
+        &self,
+        x: &[Vector3<f64>; N],
+        projection: Projection,
+    ) -> SMatrix<f64, K, K> {
+        self.evaluate(x, Need::Hessian(projection)).hessian
     }
 
     /// Gradient and projected Hessian together (what Newton's method
-    /// assembles). The default calls [`gradient`](Self::gradient) and
-    /// [`projected_hessian`](Self::projected_hessian).
+    /// assembles).
     fn gradient_projected_hessian(
         &self,
         x: &[Vector3<f64>; N],
         projection: Projection,
-    ) -> (SVector<f64, K>, SMatrix<f64, K, K>)
-    where
-        Self: Sized,
-    {
-        (self.gradient(x), self.projected_hessian(x, projection))
+    ) -> (SVector<f64, K>, SMatrix<f64, K, K>) {
+        let e = self.evaluate(x, Need::Hessian(projection));
+        (e.gradient, e.hessian)
     }
 }
+
+impl<S: Stencil<N, K>, const N: usize, const K: usize> StencilExt<N, K> for S {}
 
 /// Flattens `N` points into a `K = 3N` coordinate vector (x0.x, x0.y, …).
 pub fn flatten<T: Real, const N: usize, const K: usize>(x: &[Vector3<T>; N]) -> SVector<T, K> {

@@ -7,14 +7,15 @@
 //! makes the assembled matrix positive semi-definite.
 //!
 //! [`project_symmetric`] is the generic numeric projection of a K × K block
-//! (the default of [`crate::Stencil::projected_hessian`] and
-//! [`crate::EnergyDensity::projected_tangent`]), with a cheap Gershgorin
-//! early-out for blocks that are already positive (semi-)definite.
+//! (what the AD defaults of [`crate::Stencil::evaluate`] and
+//! [`crate::EnergyDensity::evaluate`] use). Blocks that are already above
+//! the floor are returned bit-unchanged after two tests, the O(K²)
+//! Gershgorin discs and an exact O(K³/6) LDLᵀ ([`psd_above`]); only
+//! indefinite blocks pay for an eigen-decomposition.
 //! [`project_isotropic_tangent`] is the analytic projection of the 9 × 9
 //! tangent of an isotropic energy from its principal-stretch derivatives
 //! (Smith, De Goes, Kim 2019), used by the built-in materials.
 
-use crate::density::EnergyDensity;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// How element Hessians are made positive semi-definite before assembly.
@@ -75,13 +76,69 @@ pub fn gershgorin_above<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> b
     })
 }
 
+/// Relative tolerance of [`psd_above`]: pivots within this fraction of the
+/// block's largest diagonal entry count as zero.
+pub const PSD_TOLERANCE: f64 = 1e-11;
+
+/// `true` when every eigenvalue of the symmetric `h` (its lower triangle is
+/// read) is ≥ `floor`, up to round-off: an LDLᵀ factorization of
+/// h − floor·I without pivoting, O(K³/6).
+///
+/// A positive pivot is eliminated (for a PSD block the Schur complements
+/// stay bounded by the diagonal, so tiny pivots are harmless; an indefinite
+/// block then shows a negative pivot later). A pivot within [−τ, 0],
+/// τ = [`PSD_TOLERANCE`] · max(max |hᵢᵢ|, |floor|), must have a column
+/// within τ of zero (a rounded zero pivot of a semi-definite block, e.g. the
+/// translation and rotation null modes of a stencil's Hessian) and is
+/// skipped; anything else (a pivot below −τ, a zero pivot with a nonzero
+/// column, NaN) answers `false`. A block that passes is therefore within
+/// round-off plus a few dozen τ (in norm) of one whose eigenvalues are all
+/// ≥ `floor`: definite blocks pass, and no block whose smallest eigenvalue
+/// is below the floor by more than ≈ 10⁻⁹ of its scale does.
+pub fn psd_above<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
+    let scale = (0..K).fold(floor.abs(), |m, i| m.max(h[(i, i)].abs()));
+    if !scale.is_finite() {
+        return false;
+    }
+    let tol = PSD_TOLERANCE * scale;
+    let mut a = *h;
+    for i in 0..K {
+        a[(i, i)] -= floor;
+    }
+    let a = a.as_mut_slice();
+    for k in 0..K {
+        let d = a[k * K + k];
+        if d > 0.0 {
+            let inv = d.recip();
+            for j in k + 1..K {
+                let ljk = a[k * K + j] * inv;
+                if ljk != 0.0 {
+                    for i in j..K {
+                        a[j * K + i] -= a[k * K + i] * ljk;
+                    }
+                }
+            }
+        } else if d >= -tol {
+            if !a[k * K + k + 1..(k + 1) * K].iter().all(|x| x.abs() <= tol) {
+                return false;
+            }
+        } else {
+            return false;
+        }
+    }
+    true
+}
+
 /// Q f(Λ) Qᵀ for a symmetric `h` (its lower triangle is used), with f from
 /// `projection`.
 ///
-/// Blocks that pass [`gershgorin_above`] are returned unchanged (symmetrized).
-/// Otherwise the eigen-decomposition is nalgebra's `symmetric_eigen` for
-/// K ∈ {2, 3, 4, 6, 9, 12} (stack-allocated) and a cyclic Jacobi iteration
-/// for other sizes. No heap allocation.
+/// Blocks that are already above the projection's floor are returned
+/// unchanged, bit for bit: first the O(K²) Gershgorin test
+/// ([`gershgorin_above`]), then the exact O(K³/6) LDLᵀ test
+/// ([`psd_above`]). Only the others pay for an eigen-decomposition:
+/// nalgebra's `symmetric_eigen` for K ∈ {2, 3, 4, 6, 9, 12}
+/// (stack-allocated) and a cyclic Jacobi iteration for other sizes. No heap
+/// allocation.
 pub fn project_symmetric<const K: usize>(
     h: &SMatrix<f64, K, K>,
     projection: Projection,
@@ -89,9 +146,19 @@ pub fn project_symmetric<const K: usize>(
     if projection == Projection::None {
         return *h;
     }
-    if gershgorin_above(h, projection.floor()) {
+    let floor = projection.floor();
+    if gershgorin_above(h, floor) || psd_above(h, floor) {
         return *h;
     }
+    project_by_eigen(h, projection)
+}
+
+/// Q f(Λ) Qᵀ by an eigen-decomposition, without the early-out tests of
+/// [`project_symmetric`].
+pub fn project_by_eigen<const K: usize>(
+    h: &SMatrix<f64, K, K>,
+    projection: Projection,
+) -> SMatrix<f64, K, K> {
     macro_rules! dispatch {
         ($($n:literal),*) => {
             $(if K == $n {
@@ -428,23 +495,24 @@ pub fn project_isotropic_tangent(
     a
 }
 
-/// Projected tangent of an isotropic material in dimension `D`: the analytic
-/// eigensystem ([`project_isotropic_tangent`]) in 3D, the numeric
-/// projection of its tangent in 2D. What the built-in materials call from
-/// [`crate::EnergyDensity::projected_tangent`].
-pub fn project_isotropic<M: EnergyDensity, const D: usize, const DD: usize>(
-    material: &M,
+/// The tangent `tangent` = ∂P/∂F of an isotropic material in dimension
+/// `D`, projected: the analytic eigensystem ([`project_isotropic_tangent`])
+/// in 3D, the numeric projection ([`project_symmetric`]) in 2D. What the
+/// built-in materials call from [`crate::EnergyDensity::evaluate`] with the
+/// tangent they have just computed.
+pub fn project_isotropic<const D: usize, const DD: usize>(
     f: &SMatrix<f64, D, D>,
+    tangent: &SMatrix<f64, DD, DD>,
     projection: Projection,
     signed: bool,
     stretch: impl Fn(&Vector3<f64>) -> StretchHessian,
 ) -> SMatrix<f64, DD, DD> {
     if D != 3 {
-        return project_symmetric(&material.tangent::<D, DD>(f), projection);
+        return project_symmetric(tangent, projection);
     }
     let f3 = Matrix3::from_column_slice(f.as_slice());
     let a = project_isotropic_tangent(&f3, projection, signed, stretch, || {
-        material.tangent::<3, 9>(&f3)
+        SMatrix::<f64, 9, 9>::from_column_slice(tangent.as_slice())
     });
     SMatrix::from_column_slice(a.as_slice())
 }

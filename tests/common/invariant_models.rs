@@ -8,6 +8,7 @@
 use ergon::prelude::*;
 
 /// The lecture's Neo-Hookean, μ/2 (I₁ − D) − μ ln J + λ/2 ln² J, +∞ for J ≤ 0.
+#[derive(Clone, Copy)]
 pub struct NeoHookeanInv(pub Lame);
 
 impl IsotropicDensity for NeoHookeanInv {
@@ -23,6 +24,7 @@ impl IsotropicDensity for NeoHookeanInv {
 
 /// StVK in invariants: tr E = (I₁ − D)/2, E:E = ¼(I₁² − 2I₂ − 2I₁ + D).
 /// Exercises ∂I₂/∂F and ∂²I₂/∂F².
+#[derive(Clone, Copy)]
 pub struct StVKInv(pub Lame);
 
 impl IsotropicDensity for StVKInv {

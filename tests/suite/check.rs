@@ -194,13 +194,22 @@ impl EnergyDensity for VolumeSpring {
         (first_invariant(f) - D as f64) * (0.5 * self.mu) + dj * dj * (0.5 * self.lambda)
     }
 
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        if self.buggy {
+    /// A hand-coded P (the energy and the tangent by AD).
+    fn evaluate<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        if need != Need::Gradient {
+            return ergon::ad::evaluate(self, f, need);
+        }
+        let p = if self.buggy {
             let f_inv_t = inverse(f).unwrap().transpose();
             f * self.mu + f_inv_t * (self.lambda * (det(f) - 1.0))
         } else {
             self.correct_p(f)
-        }
+        };
+        Evaluation::with_gradient(self.psi(f), p)
     }
 }
 
@@ -324,7 +333,22 @@ impl Stencil<2, 6> for Spring {
         s * s * (0.5 * self.k)
     }
 
-    fn gradient(&self, x: &[Vector3<f64>; 2]) -> SVector<f64, 6> {
+    fn evaluate(&self, x: &[Vector3<f64>; 2], need: Need) -> StencilEvaluation<6> {
+        let value = self.energy(x);
+        match need {
+            Need::Energy => Evaluation::value_only(value),
+            Need::Gradient => Evaluation::with_gradient(value, self.hand_gradient(x)),
+            Need::Hessian(p) => Evaluation {
+                value,
+                gradient: self.hand_gradient(x),
+                hessian: project_symmetric(&self.hand_hessian(x), p),
+            },
+        }
+    }
+}
+
+impl Spring {
+    fn hand_gradient(&self, x: &[Vector3<f64>; 2]) -> SVector<f64, 6> {
         if !self.drop_norm {
             return self.correct_gradient(x);
         }
@@ -333,7 +357,7 @@ impl Stencil<2, 6> for Spring {
         SVector::from_fn(|i, _| if i < 3 { -f[i] } else { f[i - 3] })
     }
 
-    fn hessian(&self, x: &[Vector3<f64>; 2]) -> SMatrix<f64, 6, 6> {
+    fn hand_hessian(&self, x: &[Vector3<f64>; 2]) -> SMatrix<f64, 6, 6> {
         let e = x[1] - x[0];
         let l = e.norm();
         let n = e / l;
@@ -417,68 +441,92 @@ fn one_wrong_hessian_entry_fails_and_names_the_entry() {
     }
 }
 
-/// NeoHookean's closed-form P and tangent, without the bundled
-/// `psi_stress_tangent` (which then stays the AD default).
-struct TangentOnly(NeoHookean);
-
-impl EnergyDensity for TangentOnly {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi(f)
-    }
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        self.0.first_piola(f)
-    }
-    fn tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD> {
-        self.0.tangent(f)
-    }
-}
-
 #[test]
-fn a_hand_coded_tangent_that_elements_do_not_use_is_pointed_out() {
+fn a_psi_only_material_is_told_its_ad_rows_are_not_independent() {
     let f = gradients_3d()[1];
-    let r = check::density(&TangentOnly(NeoHookean::new(lame())), &f);
-    assert!(r.passed(), "correct, only slower: {r}");
-    assert_eq!(r.notes.len(), 1, "{r}");
+    let r = check::density(&ergon::ad::AdOnly(NeoHookean::new(lame())), &f);
+    assert!(r.passed(), "{r}");
+    assert!(r.ad_default, "{r}");
     assert!(
-        r.to_string().contains("override `psi_stress_tangent` too"),
+        r.to_string().contains("NOT an independent check"),
+        "the report says it plainly: {r}"
+    );
+    // The finite-difference and Taylor rows still run.
+    assert!(
+        r.gradient.fd.within(1e-6) && r.hessian.fd.within(1e-6),
         "{r}"
     );
+    assert!(r.gradient_taylor.observed_order.is_some(), "{r}");
+    assert!(r.hessian_taylor.observed_order.is_some(), "{r}");
+    // Hand-coded and invariant-space kernels are independent of AD over F.
     for r in [
         check::density(&NeoHookean::new(lame()), &f),
-        check::density(&ergon::ad::AdOnly(NeoHookean::new(lame())), &f),
         check::density(&MooneyRivlin::from_lame(lame(), 0.3).unwrap(), &f),
     ] {
-        assert!(r.passed() && r.notes.is_empty(), "{r}");
+        assert!(r.passed() && !r.ad_default && r.notes.is_empty(), "{r}");
+    }
+    // The same for an E-only stencil and a ψ-only triangle.
+    let x = [Vector3::new(0.0, 0.1, 0.0), Vector3::new(1.3, 0.2, -0.1)];
+    let r = check::stencil(&EnergyOnlySpring, &x);
+    assert!(r.passed() && r.ad_default, "{r}");
+    assert!(r.to_string().contains("NOT an independent check"), "{r}");
+}
+
+/// E = (‖x₁ − x₀‖ − 1)², E only.
+struct EnergyOnlySpring;
+
+impl Stencil<2, 6> for EnergyOnlySpring {
+    fn energy<T: Real>(&self, x: &[Vector3<T>; 2]) -> T {
+        let s = norm(&(x[1] - x[0])) - 1.0;
+        s * s
     }
 }
 
-/// NeoHookean with one entry of its tangent wrong.
-struct WrongTangentEntry(NeoHookean);
+/// NeoHookean's kernel with `edit` applied to what a Hessian request
+/// returns (ψ, P, ∂P/∂F before projection).
+struct Edited<E>(NeoHookean, E);
 
-impl EnergyDensity for WrongTangentEntry {
+type Parts<const D: usize, const DD: usize> = (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>);
+
+/// The edits, one per test (a generic closure cannot be written over D).
+trait Edit: Send + Sync {
+    fn edit<const D: usize, const DD: usize>(&self, parts: &mut Parts<D, DD>);
+}
+
+impl<E: Edit> EnergyDensity for Edited<E> {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
         self.0.psi(f)
     }
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        self.0.first_piola(f)
-    }
-    fn tangent<const D: usize, const DD: usize>(
+    fn evaluate<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> SMatrix<f64, DD, DD> {
-        let mut a: SMatrix<f64, DD, DD> = self.0.tangent(f);
+        need: Need,
+    ) -> DensityEvaluation<D, DD> {
+        let Some(p) = need.hessian() else {
+            return self.0.evaluate(f, need);
+        };
+        let mut parts = self.0.psi_stress_tangent::<D, DD>(f);
+        self.1.edit(&mut parts);
+        Evaluation {
+            value: parts.0,
+            gradient: parts.1,
+            hessian: project_symmetric(&parts.2, p),
+        }
+    }
+}
+
+/// One entry of the tangent wrong.
+struct WrongTangentEntry;
+impl Edit for WrongTangentEntry {
+    fn edit<const D: usize, const DD: usize>(&self, parts: &mut Parts<D, DD>) {
         let c = vec_index::<D>(1, 0);
-        a[(c, c)] *= 1.01; // wrong ∂P₁₀/∂F₁₀
-        a
+        parts.2[(c, c)] *= 1.01; // wrong ∂P₁₀/∂F₁₀
     }
 }
 
 #[test]
 fn one_wrong_tangent_entry_fails_and_names_the_entry() {
-    let m = WrongTangentEntry(NeoHookean::new(lame()));
+    let m = Edited(NeoHookean::new(lame()), WrongTangentEntry);
     let r = check::density(&m, &gradients_3d()[1]);
     assert!(!r.passed());
     assert!(r.gradient.ad.within(1e-12));
@@ -488,62 +536,50 @@ fn one_wrong_tangent_entry_fails_and_names_the_entry() {
     assert!(r.to_string().contains("dP[(1,0)]/dF[(1,0)]: provided"));
 }
 
-/// NeoHookean whose combined `psi_stress_tangent` returns a stale P.
-struct InconsistentCombined(NeoHookean);
-
-impl EnergyDensity for InconsistentCombined {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi(f)
-    }
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let (psi, p, a) = self.0.psi_stress_tangent(f);
-        (psi, p * 1.001, a)
+/// A Hessian request that returns a stale P.
+struct StaleStress;
+impl Edit for StaleStress {
+    fn edit<const D: usize, const DD: usize>(&self, parts: &mut Parts<D, DD>) {
+        parts.1 *= 1.001;
     }
 }
 
 #[test]
-fn an_inconsistent_combined_method_fails() {
+fn an_inconsistent_full_evaluation_fails() {
     let r = check::density(
-        &InconsistentCombined(NeoHookean::new(lame())),
+        &Edited(NeoHookean::new(lame()), StaleStress),
         &gradients_3d()[1],
     );
     assert!(!r.passed());
     assert!(r.gradient.ad.within(1e-12) && r.hessian.ad.within(1e-12));
     assert!(r.combined.unwrap() > 1e-4);
     assert!(
-        r.failures.iter().any(|l| l.contains("psi_stress_tangent")),
+        r.failures
+            .iter()
+            .any(|l| l.contains("evaluate(Need::Hessian")),
         "{r}"
     );
 }
 
-/// NeoHookean whose combined `psi_stress_tangent` leaks a NaN into P.
-struct NanCombined(NeoHookean);
-
-impl EnergyDensity for NanCombined {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi(f)
-    }
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let (psi, mut p, a) = self.0.psi_stress_tangent(f);
-        p[(0, 1)] = f64::NAN;
-        (psi, p, a)
+/// A Hessian request that leaks a NaN into P.
+struct NanStress;
+impl Edit for NanStress {
+    fn edit<const D: usize, const DD: usize>(&self, parts: &mut Parts<D, DD>) {
+        parts.1[(0, 1)] = f64::NAN;
     }
 }
 
 #[test]
-fn a_nan_from_the_combined_method_is_reported_as_nan() {
-    let r = check::density(&NanCombined(NeoHookean::new(lame())), &gradients_3d()[1]);
+fn a_nan_from_the_full_evaluation_is_reported_as_nan() {
+    let r = check::density(
+        &Edited(NeoHookean::new(lame()), NanStress),
+        &gradients_3d()[1],
+    );
     let Status::NaN(what) = &r.status else {
         panic!("expected NaN, got {r}");
     };
     assert!(
-        what.contains("psi_stress_tangent") && what.contains("gradient"),
+        what.contains("evaluate(Need::Hessian") && what.contains("gradient"),
         "{what}"
     );
 }
@@ -772,7 +808,7 @@ fn a_passing_report_prints_one_line_per_check() {
         "Hessian vs AD",
         "Hessian vs FD",
         "Hessian asymmetry",
-        "combined vs separate",
+        "evaluate(Hessian) vs separate",
         "Taylor gradient",
         "Taylor Hessian",
     ] {

@@ -30,6 +30,7 @@ mod prelude {
 mod assembly;
 mod check;
 mod elements;
+mod fused;
 mod implicit_euler;
 mod integrators;
 mod isotropic;

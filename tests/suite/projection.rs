@@ -191,3 +191,102 @@ fn closed_form_eigenvalues_match_jacobi() {
         [2.0; 3]
     );
 }
+
+/// A small deterministic generator for the constructed blocks.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Q diag(λ) Qᵀ with a random orthogonal Q (the eigenvectors of a random
+/// symmetric matrix), symmetric to the last bit.
+fn constructed<const K: usize>(r: &mut Lcg, lambda: &[f64; K]) -> SMatrix<f64, K, K> {
+    let m = SMatrix::<f64, K, K>::from_fn(|_, _| r.next());
+    let (q, _) = jacobi_eigen(&(m + m.transpose()));
+    let h = q
+        * SMatrix::<f64, K, K>::from_diagonal(&SVector::from_column_slice(lambda))
+        * q.transpose();
+    (h + h.transpose()) * 0.5
+}
+
+/// Eigenvalues in [floor + δ s, floor + s] (log-uniform), `zeros` of them
+/// set to the floor (null modes, as in a stencil's Hessian), and the
+/// smallest to floor + δ s.
+fn spectrum<const K: usize>(r: &mut Lcg, floor: f64, s: f64, delta: f64, zeros: usize) -> [f64; K] {
+    let mut l = [0.0; K];
+    for (i, li) in l.iter_mut().enumerate() {
+        *li = if i < zeros {
+            floor
+        } else {
+            floor + s * 10f64.powf(-6.0 * (0.5 + 0.5 * r.next()))
+        };
+    }
+    l[K - 1] = floor + s;
+    l[zeros] = floor + delta * s;
+    l
+}
+
+fn psd_test_case<const K: usize>(seed: u64) {
+    use ergon::projection::psd_above;
+    let mut r = Lcg(seed);
+    for trial in 0..200 {
+        let zeros = [0, 0, 3, 6][trial % 4].min(K - 2);
+        let (floor, projection) = match trial % 3 {
+            0 => (0.0, Projection::Abs),
+            1 => (0.0, Projection::Clamp(0.0)),
+            _ => (1e-3, Projection::Clamp(1e-3)),
+        };
+        // Null modes sit exactly at the floor: only with floor 0 (Abs,
+        // Clamp(0)) is that PSD and left alone.
+        let zeros = if floor == 0.0 { zeros } else { 0 };
+        let s = 10f64.powf(3.0 * r.next());
+        let floor = floor * s;
+        let projection = match projection {
+            Projection::Clamp(e) => Projection::Clamp(e * s),
+            p => p,
+        };
+        // Definite (above the floor by 1e-8 relative): returned bit-unchanged.
+        let l = spectrum(&mut r, floor, s, 1e-8, zeros);
+        let h = constructed::<K>(&mut r, &l);
+        assert!(
+            psd_above(&h, floor),
+            "K={K} trial {trial}: definite block rejected"
+        );
+        assert_eq!(project_symmetric(&h, projection), h, "K={K} trial {trial}");
+        // Indefinite (below the floor by 1e-8 relative): never passed.
+        let l = spectrum(&mut r, floor, s, -1e-8, zeros);
+        let h = constructed::<K>(&mut r, &l);
+        assert!(
+            !psd_above(&h, floor),
+            "K={K} trial {trial}: indefinite block passed"
+        );
+        let p = project_symmetric(&h, projection);
+        assert_ne!(p, h);
+        let (_, l) = jacobi_eigen(&p);
+        assert!(
+            l.min() >= floor - 1e-12 * s,
+            "K={K} trial {trial}: {}",
+            l.min()
+        );
+    }
+    // NaN and ∞ never pass.
+    let mut h = SMatrix::<f64, K, K>::identity();
+    h[(K - 1, 0)] = f64::NAN;
+    h[(0, K - 1)] = f64::NAN;
+    assert!(!psd_above(&h, 0.0));
+    h[(K - 1, 0)] = f64::INFINITY;
+    assert!(!psd_above(&h, 0.0));
+}
+
+#[test]
+fn psd_test_returns_definite_blocks_bit_unchanged_and_never_passes_indefinite_ones() {
+    psd_test_case::<9>(1);
+    psd_test_case::<12>(2);
+    psd_test_case::<6>(3);
+}
