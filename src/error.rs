@@ -77,6 +77,14 @@ pub enum Error {
         /// The error message.
         message: String,
     },
+    /// An explicit time step above its stability (CFL) bound.
+    #[error("time step {dt} exceeds the stability bound {bound} (CFL)")]
+    TimeStepTooLarge {
+        /// The requested step.
+        dt: f64,
+        /// The bound it exceeds.
+        bound: f64,
+    },
     /// An input that is invalid for a reason no other variant names (an
     /// empty or repeated field name, ...).
     #[error("invalid input: {0}")]

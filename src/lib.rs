@@ -41,6 +41,7 @@
 //! | linear algebra | PSD projection, sparse Cholesky and PCG | [`linalg`] ([`projection`], [`linear_solver`]) |
 //! | minimize | Newton + line search on an objective, plain reports | [`solve`] ([`newton`], [`line_search`], [`report`]) |
 //! | integrate in time | variational implicit Euler, quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD | [`integrate`] ([`implicit_euler`], [`quasi_static`], [`linearized_implicit_euler`], [`explicit`], [`xpbd`]) |
+//! | or: material points | explicit MLS-MPM driven by the same ψ(F) | [`mpm`] |
 //! | look at it | ParaView/Blender frames, PNG snapshots (feature `render`, on by default) | [`mesh`], `render` |
 //!
 //! The flat paths of earlier versions (`ergon::density`, `ergon::newton`, …) are re-exports of
@@ -72,7 +73,7 @@
 //! | `check` | `ad`, `element`, `energy`, `linalg` |
 //! | `render` | `mesh` |
 //! | `contact` | `ad`, `assemble`, `element`, `energy`, `linalg`, `mesh` |
-//! | `mpm` | `ad`, `element`, `energy`, `integrate`, `linalg`, `mesh`, `solve` |
+//! | `mpm` | `ad`, `element`, `energy`, `energies` (the FEM ground as a collider), `integrate`, `linalg`, `mesh`, `render` (particle splats), `solve` |
 //!
 //! So energies and the energy traits see nothing of meshes, assembly, solvers or time
 //! integration; integrators see no material (no `energies`, no `element`, no density);
@@ -106,6 +107,7 @@ pub mod error;
 pub mod integrate;
 pub mod linalg;
 pub mod mesh;
+pub mod mpm;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod solve;

@@ -1,0 +1,158 @@
+//! MLS-MPM substeps as particle-substeps per second, on the scenes of
+//! Taichi 1.7.4's `mpm3d` example (issue 14 has Taichi's figures):
+//!
+//! - `fluid_8k`: 8,192 particles in [0.15, 0.55]³ on 32³ nodes, dt = 4·10⁻⁴,
+//!   ρ = 1, gravity 9.8 along −y, separating walls 3 nodes deep, and the
+//!   weakly compressible fluid as a user writes it: ψ = k/2 (J − 1)²,
+//!   k = E = 400 (Taichi's pressure is E (J − 1), ours the ψ's
+//!   τ = k (J − 1) J I: the same model to first order);
+//! - `fluid_64k`: its 64³ setting, 65,536 particles, dt = 2·10⁻⁴;
+//! - `corotated_8k` / `neo_hookean_8k` / `psi_only_neo_hookean_8k`: the
+//!   8k scene with E = 400, ν = 0.2 through the built-in Corotated (polar
+//!   decomposition; Taichi's variant is fixed-corotated through an SVD, the
+//!   same ψ for uninverted F), the hand-coded Neo-Hookean, and a ψ-only
+//!   Neo-Hookean through AD.
+//!
+//! Each at 1 and 2 threads. Particles start at the same pseudo-random
+//! positions as a uniform draw (a fixed xorshift), at rest.
+//!
+//! `cargo bench --bench mpm -- --warm-up-time 1 --measurement-time 3`
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use ergon::energies::{Corotated, NeoHookean};
+use ergon::mpm::{Condition, Grid, Material, Mpm, ParticleMaterial, Walls};
+use ergon::prelude::*;
+
+/// ψ = k/2 (J − 1)²: a weakly compressible fluid, written as a user would.
+struct Fluid {
+    k: f64,
+}
+
+impl EnergyDensity for Fluid {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let j = det(f) - 1.0;
+        j * j * (0.5 * self.k)
+    }
+}
+
+/// ψ-only Neo-Hookean (AD gives P).
+struct UserNeoHookean {
+    mu: f64,
+    lambda: f64,
+}
+
+impl EnergyDensity for UserNeoHookean {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let j = det(f);
+        if j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let ln_j = j.ln();
+        (first_invariant(f) - D as f64) * (0.5 * self.mu) - ln_j * self.mu
+            + ln_j * ln_j * (0.5 * self.lambda)
+    }
+}
+
+fn scene(material: impl ParticleMaterial + 'static, n_grid: usize) -> Mpm {
+    let dx = 1.0 / n_grid as f64;
+    let mut mpm = Mpm::new(Grid::new(Vector3::zeros(), dx, [n_grid; 3]).expect("grid"));
+    mpm.set_walls(Walls::all(Condition::Separating))
+        .expect("walls");
+    mpm.set_gravity(Vector3::new(0.0, -9.8, 0.0))
+        .expect("gravity");
+    let m = mpm.add_material(material);
+    let n = n_grid.pow(3) / 4;
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let points: Vec<_> = (0..n)
+        .map(|_| Vector3::new(uniform(), uniform(), uniform()) * 0.4 + Vector3::repeat(0.15))
+        .collect();
+    // Volume of one particle: the box over the particle count.
+    mpm.seed_points(m, &points, 0.4f64.powi(3) / n as f64, 1.0)
+        .expect("seed");
+    mpm
+}
+
+fn lame() -> Lame {
+    Lame::from_young_poisson(400.0, 0.2).expect("valid")
+}
+
+fn bench(c: &mut Criterion) {
+    type Make = fn() -> Mpm;
+    let scenes: [(&str, Make, f64); 5] = [
+        (
+            "fluid_8k",
+            || scene(Material::elastic(Fluid { k: 400.0 }).expect("m"), 32),
+            4e-4,
+        ),
+        (
+            "fluid_64k",
+            || scene(Material::elastic(Fluid { k: 400.0 }).expect("m"), 64),
+            2e-4,
+        ),
+        (
+            "corotated_8k",
+            || scene(Material::elastic(Corotated::new(lame())).expect("m"), 32),
+            4e-4,
+        ),
+        (
+            "neo_hookean_8k",
+            || scene(Material::elastic(NeoHookean::new(lame())).expect("m"), 32),
+            4e-4,
+        ),
+        (
+            "psi_only_neo_hookean_8k",
+            || {
+                let l = lame();
+                scene(
+                    Material::elastic(UserNeoHookean {
+                        mu: l.mu,
+                        lambda: l.lambda,
+                    })
+                    .expect("m"),
+                    32,
+                )
+            },
+            4e-4,
+        ),
+    ];
+    let filter_threads: Option<usize> = std::env::var("ERGON_BENCH_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let mut group = c.benchmark_group("mpm_substep");
+    for (name, make, dt) in scenes {
+        for threads in [1, 2] {
+            if filter_threads.is_some_and(|t| t != threads) {
+                continue;
+            }
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut mpm = make();
+            group.throughput(Throughput::Elements(mpm.particles().len() as u64));
+            group.bench_function(format!("{name}/{threads}_threads"), |b| {
+                pool.install(|| {
+                    b.iter(|| {
+                        mpm.step(dt).expect("stable step");
+                        // Rewind a scene that has run long (the fluid
+                        // settles after ≈ 1 s); the rebuild is not timed
+                        // on average: it happens once per 5 000 steps.
+                        if mpm.time() > 2.0 {
+                            mpm = make();
+                        }
+                    })
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,627 @@
+//! The MLS-MPM stepper: particles, materials, grid, boundaries, one
+//! explicit step.
+
+use super::boundary::{Collider, Placed, Walls};
+use super::grid::{Grid, Node, BLOCK, BLOCK3, HALO, HALO3};
+use super::material::ParticleMaterial;
+use super::particles::Particle;
+use super::timestep::{Cfl, StepReport};
+use super::transfer::{gather, scatter};
+use crate::error::{ensure_finite, Error, Result};
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+/// Explicit MLS-MPM with APIC transfers on a regular grid, driven by the
+/// particles' [`EnergyDensity`](crate::EnergyDensity) through P(F).
+///
+/// One [`step`](Self::step):
+/// 1. sort the particles by grid block (a stable counting sort);
+/// 2. P2G: every block of particles scatters mass and momentum, with the
+///    stress force fused in (MLS-MPM), into its own footprint buffer, in
+///    parallel;
+/// 3. grid update: every grid block sums the footprints that reach it in a
+///    fixed order, turns momentum into velocity, adds gravity and applies
+///    walls and colliders, in parallel;
+/// 4. G2P: every particle gathers v and C, updates F ← (I + Δt C) F and its
+///    plasticity, and moves, in parallel.
+///
+/// No floating-point sum depends on how the work is split, so any number
+/// of threads gives the same bits. After the first step, a step allocates
+/// nothing (unless the particles come to occupy more than twice as many
+/// grid blocks as at the first step).
+///
+/// ```
+/// use ergon::energies::NeoHookean;
+/// use ergon::mpm::{Grid, Material, Mpm};
+/// use ergon::prelude::*;
+///
+/// let mut mpm = Mpm::new(Grid::cube(1.0, 32)?);
+/// let jelly = mpm.add_material(Material::elastic(NeoHookean::new(Lame::from_young_poisson(2e4, 0.4)?))?);
+/// mpm.seed_box(jelly, Vector3::new(0.3, 0.3, 0.3), Vector3::new(0.6, 0.6, 0.6), 2, 1000.0)?;
+/// mpm.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
+/// let report = mpm.step(0.9 * mpm.suggested_dt())?;
+/// assert!(report.dt <= report.bound);
+/// assert!(mpm.step(10.0 * mpm.suggested_dt()).is_err()); // above the CFL bound
+/// # Ok::<(), ergon::Error>(())
+/// ```
+pub struct Mpm {
+    pub(crate) grid: Grid,
+    pub(crate) particles: Vec<Particle>,
+    pub(crate) materials: Vec<Box<dyn ParticleMaterial>>,
+    gravity: Vector3<f64>,
+    walls: Walls,
+    colliders: Vec<Collider>,
+    cfl: Cfl,
+    time: f64,
+    /// (max particle speed, max wave speed) of the current state, if known.
+    speeds: Option<(f64, f64)>,
+    scratch: Scratch,
+}
+
+/// Per-step work arrays, kept between steps.
+#[derive(Default)]
+struct Scratch {
+    /// Block of each particle (then: its stencil base and offset).
+    stencil: Vec<([usize; 3], Vector3<f64>)>,
+    block_of: Vec<u32>,
+    /// Particle indices sorted by block.
+    order: Vec<u32>,
+    /// Start of each block's particles in `order` (num_blocks + 1).
+    start: Vec<u32>,
+    /// Blocks holding particles, increasing.
+    active: Vec<u32>,
+    /// Index into `active` of each block, or `u32::MAX`.
+    active_of: Vec<u32>,
+    /// One footprint buffer per active block.
+    buffers: Vec<Node>,
+    /// The colliders at the step's end time.
+    placed: Vec<Placed>,
+}
+
+impl Mpm {
+    /// An empty simulation on `grid`: no gravity, separating walls
+    /// ([`Walls::default`]), the default [`Cfl`].
+    pub fn new(grid: Grid) -> Self {
+        Self {
+            grid,
+            particles: Vec::new(),
+            materials: Vec::new(),
+            gravity: Vector3::zeros(),
+            walls: Walls::default(),
+            colliders: Vec::new(),
+            cfl: Cfl::default(),
+            time: 0.0,
+            speeds: None,
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// Adds a material (usually a [`Material`](super::Material)); returns
+    /// its index for seeding.
+    pub fn add_material(&mut self, material: impl ParticleMaterial + 'static) -> u32 {
+        self.materials.push(Box::new(material));
+        (self.materials.len() - 1) as u32
+    }
+
+    /// Sets gravity.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite vector.
+    pub fn set_gravity(&mut self, g: Vector3<f64>) -> Result<()> {
+        ensure_finite(g.iter(), || format!("MPM gravity {g:?}"))?;
+        self.gravity = g;
+        Ok(())
+    }
+
+    /// Sets the domain walls.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`"thickness"`) for a wall depth of 0 or
+    /// more than a third of an axis.
+    pub fn set_walls(&mut self, walls: Walls) -> Result<()> {
+        let n = self.grid.nodes_per_axis().into_iter().min().unwrap_or(0);
+        if walls.thickness == 0 || 3 * walls.thickness > n {
+            return Err(Error::InvalidParameter {
+                name: "thickness",
+                value: walls.thickness as f64,
+                reason: "walls must be at least one node and at most a third of the grid deep",
+            });
+        }
+        self.walls = walls;
+        Ok(())
+    }
+
+    /// Adds a kinematic collider (applied after the walls, in the order
+    /// added).
+    pub fn add_collider(&mut self, collider: Collider) {
+        self.colliders.push(collider);
+    }
+
+    /// Sets the CFL settings.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`"courant"`) unless C is finite and > 0.
+    pub fn set_cfl(&mut self, cfl: Cfl) -> Result<()> {
+        crate::error::positive_parameter("courant", cfl.courant)?;
+        self.cfl = cfl;
+        Ok(())
+    }
+
+    /// The CFL settings.
+    pub fn cfl(&self) -> Cfl {
+        self.cfl
+    }
+
+    /// The grid (node masses and velocities of the last step).
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &[Particle] {
+        &self.particles
+    }
+
+    /// The number of materials.
+    pub fn num_materials(&self) -> usize {
+        self.materials.len()
+    }
+
+    /// Material `i`.
+    pub fn material(&self, i: u32) -> Option<&dyn ParticleMaterial> {
+        self.materials.get(i as usize).map(|m| m.as_ref())
+    }
+
+    /// The simulated time.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Sets the velocity and affine matrix C of every particle in `range`
+    /// from a field `x ↦ (v, C)` (a rigid rotation ω × (x − c) has C =
+    /// [ω]×).
+    ///
+    /// # Errors
+    /// [`Error::IndexOutOfRange`] for a range past the particles,
+    /// [`Error::NonFinite`] for a non-finite value (nothing is changed).
+    pub fn set_velocities(
+        &mut self,
+        range: std::ops::Range<usize>,
+        field: impl Fn(&Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>),
+    ) -> Result<()> {
+        if range.end > self.particles.len() {
+            return Err(Error::IndexOutOfRange {
+                index: range.end,
+                len: self.particles.len(),
+                context: "MPM particle velocity range".into(),
+            });
+        }
+        let values: Vec<_> = self.particles[range.clone()]
+            .iter()
+            .map(|p| field(&p.x))
+            .collect();
+        for (i, (v, c)) in values.iter().enumerate() {
+            ensure_finite(v.iter().chain(c.iter()), || {
+                format!("velocity of MPM particle {}", range.start + i)
+            })?;
+        }
+        for (p, (v, c)) in self.particles[range].iter_mut().zip(values) {
+            p.v = v;
+            p.c = c;
+        }
+        self.speeds = None;
+        Ok(())
+    }
+
+    /// Sets the deformation gradient of every particle in `range` (a
+    /// prestrained state).
+    ///
+    /// # Errors
+    /// As [`set_velocities`](Self::set_velocities).
+    pub fn set_deformation(
+        &mut self,
+        range: std::ops::Range<usize>,
+        f: Matrix3<f64>,
+    ) -> Result<()> {
+        if range.end > self.particles.len() {
+            return Err(Error::IndexOutOfRange {
+                index: range.end,
+                len: self.particles.len(),
+                context: "MPM particle deformation range".into(),
+            });
+        }
+        ensure_finite(f.iter(), || format!("MPM deformation gradient {f:?}"))?;
+        for p in &mut self.particles[range] {
+            p.f = f;
+        }
+        self.speeds = None;
+        Ok(())
+    }
+
+    /// Adds particles (used by seeding); they must lie inside the grid.
+    pub(crate) fn push_particles(&mut self, new: Vec<Particle>) -> Result<std::ops::Range<usize>> {
+        for (i, p) in new.iter().enumerate() {
+            if self.grid.stencil(&p.x).is_none() {
+                return Err(Error::InvalidInput(format!(
+                    "seeded particle {i} at {:?} lies outside the grid's interior [{:?}, {:?}] (its stencil needs half a cell more)",
+                    p.x,
+                    self.grid.origin(),
+                    self.grid.upper()
+                )));
+            }
+            if p.material as usize >= self.materials.len() {
+                return Err(Error::IndexOutOfRange {
+                    index: p.material as usize,
+                    len: self.materials.len(),
+                    context: "MPM material of seeded particles".into(),
+                });
+            }
+        }
+        let start = self.particles.len();
+        self.particles.extend(new);
+        self.speeds = None;
+        Ok(start..self.particles.len())
+    }
+
+    /// Largest particle speed and wave speed of the current state (kept
+    /// from the last step, computed after seeding or setting velocities).
+    fn speeds(&self) -> (f64, f64) {
+        self.speeds.unwrap_or_else(|| {
+            let materials = &self.materials;
+            self.particles
+                .par_iter()
+                .map(|p| speeds_of(p, materials[p.material as usize].as_ref()))
+                .reduce(|| (0.0, 0.0), max2)
+        })
+    }
+
+    /// The CFL bound of the current state ([`Cfl::bound`]): the largest
+    /// step [`step`](Self::step) accepts.
+    pub fn suggested_dt(&self) -> f64 {
+        let (v, c) = self.speeds();
+        self.cfl.bound(self.grid.dx(), c, v)
+    }
+
+    /// Advances by `duration` in equal substeps of at most `fraction` (in
+    /// (0, 1]) of the CFL bound, rechecking the bound after every substep.
+    /// Returns the number of substeps.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a bad `duration` or `fraction`; as
+    /// [`step`](Self::step).
+    pub fn advance(&mut self, duration: f64, fraction: f64) -> Result<usize> {
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "duration",
+                value: duration,
+                reason: "must be finite and >= 0",
+            });
+        }
+        if !(fraction > 0.0 && fraction <= 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "fraction",
+                value: fraction,
+                reason: "the fraction of the CFL bound must be in (0, 1]",
+            });
+        }
+        let end = self.time + duration;
+        let mut steps = 0;
+        while end - self.time > 1e-12 * duration.max(f64::MIN_POSITIVE) {
+            let left = end - self.time;
+            let dt = fraction * self.suggested_dt();
+            // Equal substeps over what is left at the current bound.
+            let n = (left / dt).ceil().max(1.0);
+            let dt = if n == 1.0 { left } else { left / n };
+            self.step(dt)?;
+            steps += 1;
+        }
+        Ok(steps)
+    }
+
+    /// One explicit MLS-MPM step of `dt`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for `dt` not finite and > 0,
+    /// [`Error::TimeStepTooLarge`] for `dt` above [`suggested_dt`] (when
+    /// [`Cfl::enforce`] is on), [`Error::Inadmissible`] when a particle has
+    /// left the grid or its position is not finite (nothing is changed).
+    ///
+    /// [`suggested_dt`]: Self::suggested_dt
+    pub fn step(&mut self, dt: f64) -> Result<StepReport> {
+        let (v, c) = self.speeds();
+        self.speeds = Some((v, c));
+        let bound = self.cfl.bound(self.grid.dx(), c, v);
+        self.cfl.check(dt, bound)?;
+        self.sort()?;
+        self.p2g(dt);
+        self.grid_update(dt);
+        let (v, c) = self.g2p(dt);
+        self.speeds = Some((v, c));
+        self.time += dt;
+        Ok(StepReport {
+            dt,
+            time: self.time,
+            bound,
+            suggested_dt: self.cfl.bound(self.grid.dx(), c, v),
+            max_speed: v,
+            active_blocks: self.scratch.active.len(),
+        })
+    }
+
+    /// Stencils of every particle and the counting sort by block.
+    fn sort(&mut self) -> Result<()> {
+        let grid = &self.grid;
+        let n = self.particles.len();
+        let nb = grid.num_blocks();
+        let s = &mut self.scratch;
+        if s.active_of.len() != nb {
+            s.active_of = vec![u32::MAX; nb];
+            s.start = vec![0; nb + 1];
+            s.active = Vec::with_capacity(nb);
+        }
+        s.stencil.resize(n, ([0; 3], Vector3::zeros()));
+        s.block_of.resize(n, 0);
+        s.order.resize(n, 0);
+        // Stencils in parallel (each particle independent).
+        s.stencil
+            .par_iter_mut()
+            .zip(s.block_of.par_iter_mut())
+            .zip(self.particles.par_iter())
+            .for_each(|((st, b), p)| match grid.stencil(&p.x) {
+                Some(found) => {
+                    *st = found;
+                    *b = grid.block_index(found.0.map(|i| i / BLOCK)) as u32;
+                }
+                None => *b = u32::MAX,
+            });
+        if let Some(i) = s.block_of.iter().position(|&b| b == u32::MAX) {
+            return Err(Error::Inadmissible(format!(
+                "MPM particle {i} at {:?} left the grid [{:?}, {:?}] (or is not finite)",
+                self.particles[i].x,
+                grid.origin(),
+                grid.upper()
+            )));
+        }
+        // Stable counting sort: particles of a block keep their order.
+        s.start.fill(0);
+        for &b in &s.block_of {
+            s.start[b as usize + 1] += 1;
+        }
+        for b in 0..nb {
+            s.start[b + 1] += s.start[b];
+        }
+        s.active_of.fill(u32::MAX);
+        s.active.clear();
+        for b in 0..nb {
+            if s.start[b + 1] > s.start[b] {
+                s.active_of[b] = s.active.len() as u32;
+                s.active.push(b as u32);
+            }
+        }
+        // `start` is consumed as a cursor, then restored by one shift.
+        for (p, &b) in s.block_of.iter().enumerate() {
+            let c = &mut s.start[b as usize];
+            s.order[*c as usize] = p as u32;
+            *c += 1;
+        }
+        for b in (1..=nb).rev() {
+            s.start[b] = s.start[b - 1];
+        }
+        s.start[0] = 0;
+        Ok(())
+    }
+
+    /// P2G into one footprint buffer per active block.
+    fn p2g(&mut self, dt: f64) {
+        let s = &mut self.scratch;
+        let need = s.active.len() * HALO3;
+        if s.buffers.len() < need {
+            let room = (2 * s.active.len()).min(self.grid.num_blocks()) * HALO3;
+            s.buffers.resize(room.max(need), [0.0; 4]);
+        }
+        let (grid, particles, materials) = (&self.grid, &self.particles, &self.materials);
+        let (order, start, stencil) = (&s.order, &s.start, &s.stencil);
+        let dx = grid.dx();
+        s.buffers[..need]
+            .par_chunks_mut(HALO3)
+            .zip(s.active.par_iter())
+            .for_each(|(buf, &b)| {
+                buf.fill([0.0; 4]);
+                let origin = grid.block_coords(b as usize).map(|c| c * BLOCK);
+                for &p in &order[start[b as usize] as usize..start[b as usize + 1] as usize] {
+                    let p = p as usize;
+                    let particle = &particles[p];
+                    let (base, fx) = &stencil[p];
+                    let tau = materials[particle.material as usize]
+                        .kirchhoff(&particle.f, particle.plastic);
+                    let local = [0, 1, 2].map(|a| base[a] - origin[a]);
+                    scatter(buf, local, fx, particle, &tau, dt, dx);
+                }
+            });
+    }
+
+    /// Sums the footprints into the grid and updates node velocities.
+    fn grid_update(&mut self, dt: f64) {
+        let grid = &mut self.grid;
+        let s = &self.scratch;
+        let blocks = grid.blocks();
+        let n = grid.nodes_per_axis();
+        // Touched: blocks some footprint reaches (an active block or its
+        // successor on any axis).
+        grid.touched.fill(false);
+        for &b in &s.active {
+            let c = grid.block_coords(b as usize);
+            for d in 0..8 {
+                let t = [c[0] + (d >> 2), c[1] + ((d >> 1) & 1), c[2] + (d & 1)];
+                if (0..3).all(|a| t[a] < blocks[a]) {
+                    let i = grid.block_index(t);
+                    grid.touched[i] = true;
+                }
+            }
+        }
+        let t_new = self.time + dt;
+        let mut placed = std::mem::take(&mut self.scratch.placed);
+        placed.clear();
+        placed.extend(self.colliders.iter().map(|c| c.placed(t_new)));
+        let s = &self.scratch;
+        let g = self.gravity;
+        let walls = self.walls;
+        let buffers = &s.buffers;
+        let active_of = &s.active_of;
+        let geometry = GridGeometry {
+            origin: grid.origin(),
+            dx: grid.dx(),
+            blocks,
+            n,
+        };
+        let collider_list = &placed;
+        let touched = std::mem::take(&mut grid.touched);
+        grid.nodes
+            .par_chunks_mut(BLOCK3)
+            .enumerate()
+            .filter(|(b, _)| touched[*b])
+            .for_each(|(b, nodes)| {
+                let c = geometry.block_coords(b);
+                nodes.fill([0.0; 4]);
+                // Sources in a fixed order: δ = (0,0,0), (0,0,1), …, (1,1,1).
+                for d in 0..8 {
+                    let delta = [d >> 2, (d >> 1) & 1, d & 1];
+                    if (0..3).any(|a| c[a] < delta[a]) {
+                        continue;
+                    }
+                    let src = geometry.block_index([0, 1, 2].map(|a| c[a] - delta[a]));
+                    let slot = active_of[src];
+                    if slot == u32::MAX {
+                        continue;
+                    }
+                    let buf = &buffers[slot as usize * HALO3..(slot as usize + 1) * HALO3];
+                    // Node l of this block is node l + δ BLOCK of the source's
+                    // footprint; a shifted axis overlaps only l < 2.
+                    let range = delta.map(|dl| if dl == 1 { HALO - BLOCK } else { BLOCK });
+                    for i in 0..range[0] {
+                        for j in 0..range[1] {
+                            for k in 0..range[2] {
+                                let from = ((i + delta[0] * BLOCK) * HALO + j + delta[1] * BLOCK)
+                                    * HALO
+                                    + k
+                                    + delta[2] * BLOCK;
+                                let to = (i * BLOCK + j) * BLOCK + k;
+                                let (a, f) = (&mut nodes[to], &buf[from]);
+                                a[0] += f[0];
+                                a[1] += f[1];
+                                a[2] += f[2];
+                                a[3] += f[3];
+                            }
+                        }
+                    }
+                }
+                // Momentum → velocity, gravity, walls, colliders.
+                for (l, node) in nodes.iter_mut().enumerate() {
+                    let m = node[0];
+                    if m <= 0.0 {
+                        *node = [0.0; 4];
+                        continue;
+                    }
+                    let local = [l / (BLOCK * BLOCK), (l / BLOCK) % BLOCK, l % BLOCK];
+                    let ijk = Grid::node_coords(c, local);
+                    let mut v = Vector3::new(node[1], node[2], node[3]) / m + g * dt;
+                    for a in 0..3 {
+                        let (lo, hi) = (walls.faces[2 * a], walls.faces[2 * a + 1]);
+                        // The wall's outward normal points into the domain.
+                        if let Some(cond) = lo.filter(|_| ijk[a] < walls.thickness) {
+                            v = cond.apply(v, &Vector3::ith(a, 1.0));
+                        }
+                        if let Some(cond) = hi.filter(|_| ijk[a] + walls.thickness >= geometry.n[a])
+                        {
+                            v = cond.apply(v, &-Vector3::ith(a, 1.0));
+                        }
+                    }
+                    if !collider_list.is_empty() {
+                        let y = geometry.node_position(ijk);
+                        for col in collider_list {
+                            v = col.apply(&y, v);
+                        }
+                    }
+                    *node = [m, v[0], v[1], v[2]];
+                }
+            });
+        grid.touched = touched;
+        self.scratch.placed = placed;
+    }
+
+    /// G2P: velocities, affine matrices, F, plasticity, positions. Returns
+    /// the largest particle speed and wave speed after the step.
+    fn g2p(&mut self, dt: f64) -> (f64, f64) {
+        let grid = &self.grid;
+        let (bs, ls) = grid.strides();
+        let dx = grid.dx();
+        let nodes = &grid.nodes;
+        let materials = &self.materials;
+        self.particles
+            .par_iter_mut()
+            .zip(self.scratch.stencil.par_iter())
+            .with_min_len(256)
+            .map(|(p, (base, fx))| {
+                let index = [0, 1, 2].map(|a| {
+                    [0, 1, 2].map(|t| {
+                        let i = base[a] + t;
+                        (i / BLOCK) * bs[a] + (i % BLOCK) * ls[a]
+                    })
+                });
+                let (v, c) = gather(nodes, index, fx, dx);
+                let material = materials[p.material as usize].as_ref();
+                p.v = v;
+                p.c = c;
+                let mut f = (Matrix3::identity() + c * dt) * p.f;
+                material.project(&mut f, &mut p.plastic);
+                p.f = f;
+                p.x += v * dt;
+                speeds_of(p, material)
+            })
+            .reduce(|| (0.0, 0.0), max2)
+    }
+}
+
+/// The plain-number geometry of a grid, shared by the parallel update.
+#[derive(Clone, Copy)]
+struct GridGeometry {
+    origin: Vector3<f64>,
+    dx: f64,
+    blocks: [usize; 3],
+    n: [usize; 3],
+}
+
+impl GridGeometry {
+    fn block_coords(&self, b: usize) -> [usize; 3] {
+        let z = b % self.blocks[2];
+        let y = (b / self.blocks[2]) % self.blocks[1];
+        [b / (self.blocks[1] * self.blocks[2]), y, z]
+    }
+    fn block_index(&self, b: [usize; 3]) -> usize {
+        (b[0] * self.blocks[1] + b[1]) * self.blocks[2] + b[2]
+    }
+    fn node_position(&self, ijk: [usize; 3]) -> Vector3<f64> {
+        Vector3::from_fn(|a, _| self.origin[a] + ijk[a] as f64 * self.dx)
+    }
+}
+
+/// (speed, wave speed) of one particle.
+#[inline]
+fn speeds_of(p: &Particle, material: &dyn ParticleMaterial) -> (f64, f64) {
+    let c2 = material.wave_modulus(p.plastic) * p.volume / p.mass;
+    (p.v.norm(), c2.sqrt())
+}
+
+/// Component-wise max, NaN-propagating (a NaN speed gives a NaN bound, which
+/// every step then refuses).
+#[inline]
+fn max2(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let m = |x: f64, y: f64| {
+        if x.is_nan() || y.is_nan() {
+            f64::NAN
+        } else {
+            x.max(y)
+        }
+    };
+    (m(a.0, b.0), m(a.1, b.1))
+}
