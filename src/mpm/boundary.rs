@@ -70,6 +70,9 @@ impl Walls {
     }
 }
 
+/// A user motion t ↦ (x(t), ẋ(t)).
+pub type Motion = Arc<dyn Fn(f64) -> (Vector3<f64>, Vector3<f64>) + Send + Sync>;
+
 /// A prescribed motion: position and velocity at time t.
 #[derive(Clone)]
 pub enum Path {
@@ -83,7 +86,7 @@ pub enum Path {
         velocity: Vector3<f64>,
     },
     /// Any motion: t ↦ (x(t), ẋ(t)).
-    Custom(Arc<dyn Fn(f64) -> (Vector3<f64>, Vector3<f64>) + Send + Sync>),
+    Custom(Motion),
 }
 
 impl std::fmt::Debug for Path {

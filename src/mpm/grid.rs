@@ -144,13 +144,15 @@ impl Grid {
         let mut fx = Vector3::zeros();
         for a in 0..3 {
             let xl = (x[a] - self.origin[a]) * inv_dx;
-            let b = (xl - 0.5).floor();
-            // `!(b >= 0)` also catches NaN.
-            if !(b >= 0.0 && b + 3.0 <= self.n[a] as f64) {
+            let t = xl - 0.5;
+            // `!(t >= 0)` also catches NaN; for t ≥ 0 truncation is floor
+            // (and avoids a libm call on baseline x86-64).
+            if !(t >= 0.0 && t + 2.0 < self.n[a] as f64) {
                 return None;
             }
-            base[a] = b as usize;
-            fx[a] = xl - b;
+            let b = t as usize;
+            base[a] = b;
+            fx[a] = xl - b as f64;
         }
         Some((base, fx))
     }

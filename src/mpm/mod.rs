@@ -35,7 +35,7 @@ pub mod stepper;
 pub mod timestep;
 pub mod transfer;
 
-pub use boundary::{Collider, Condition, Path, Shape, Walls};
+pub use boundary::{Collider, Condition, Motion, Path, Shape, Walls};
 pub use grid::Grid;
 pub use material::{Material, ParticleMaterial};
 pub use output::ParticleFields;

@@ -106,7 +106,7 @@ impl Mpm {
             let x = t.map(|v| mesh.vertices[v]);
             let volume =
                 Matrix3::from_columns(&[x[1] - x[0], x[2] - x[0], x[3] - x[0]]).determinant() / 6.0;
-            if !(volume > 0.0) {
+            if volume.is_nan() || volume <= 0.0 {
                 return Err(Error::Degenerate(format!(
                     "tet {e} has volume {volume} (seeding MPM particles needs > 0)"
                 )));

@@ -525,14 +525,13 @@ impl Mpm {
                     let local = [l / (BLOCK * BLOCK), (l / BLOCK) % BLOCK, l % BLOCK];
                     let ijk = Grid::node_coords(c, local);
                     let mut v = Vector3::new(node[1], node[2], node[3]) / m + g * dt;
-                    for a in 0..3 {
+                    for (a, &i) in ijk.iter().enumerate() {
                         let (lo, hi) = (walls.faces[2 * a], walls.faces[2 * a + 1]);
                         // The wall's outward normal points into the domain.
-                        if let Some(cond) = lo.filter(|_| ijk[a] < walls.thickness) {
+                        if let Some(cond) = lo.filter(|_| i < walls.thickness) {
                             v = cond.apply(v, &Vector3::ith(a, 1.0));
                         }
-                        if let Some(cond) = hi.filter(|_| ijk[a] + walls.thickness >= geometry.n[a])
-                        {
+                        if let Some(cond) = hi.filter(|_| i + walls.thickness >= geometry.n[a]) {
                             v = cond.apply(v, &-Vector3::ith(a, 1.0));
                         }
                     }

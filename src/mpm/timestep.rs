@@ -44,7 +44,7 @@ impl Cfl {
                 reason: "the MPM time step must be finite and > 0",
             });
         }
-        if self.enforce && !(dt <= bound) {
+        if self.enforce && (dt > bound || bound.is_nan()) {
             return Err(Error::TimeStepTooLarge { dt, bound });
         }
         Ok(())
