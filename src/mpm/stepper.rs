@@ -179,7 +179,7 @@ impl Mpm {
 
     /// Sets the velocity and affine matrix C of every particle in `range`
     /// from a field `x ↦ (v, C)` (a rigid rotation ω × (x − c) has C =
-    /// [ω]×).
+    /// \[ω\]×).
     ///
     /// # Errors
     /// [`Error::IndexOutOfRange`] for a range past the particles,
