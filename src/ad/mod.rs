@@ -62,7 +62,8 @@ use tape::{Pass, TapeDual};
 /// material overrides:
 ///
 /// - `Energy`: ψ on `f64`;
-/// - `Gradient`: ψ and P by forward AD ([`first_piola`]);
+/// - `Gradient`: ψ and P from the reverse sweep of one tape pass (the same
+///   P, bit for bit, as a Hessian request gives);
 /// - `Hessian(p)`: ψ, P and ∂P/∂F from ONE second-order pass
 ///   ([`psi_stress_tangent`]), then [`project_symmetric`] (its Gershgorin
 ///   and Cholesky tests return a definite tangent untouched, so only an
@@ -75,7 +76,13 @@ pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
     match need {
         Need::Energy => Evaluation::value_only(m.psi(f)),
         Need::Gradient => {
-            let (psi, p) = psi_first_piola(m, f);
+            // The reverse sweep of the same tape: P bit-identical to the P
+            // of a Hessian request (a line search compares them).
+            let x: [f64; DD] = std::array::from_fn(|k| f.as_slice()[k]);
+            let (pass, v) = Pass::begin(&x);
+            let psi = m.psi(&SMatrix::<TapeDual, D, D>::from_fn(|i, j| v[i + D * j]));
+            let mut p = SMatrix::<f64, D, D>::zeros();
+            let psi = pass.gradient(psi, p.as_mut_slice());
             Evaluation::with_gradient(psi, p)
         }
         Need::Hessian(projection) => {
@@ -91,7 +98,8 @@ pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
 
 /// E and, as `need` says, ∂E/∂x and the projected ∂²E/∂x² of a stencil by
 /// AD over its `K` coordinates — the default of [`Stencil::evaluate`]:
-/// `Gradient` is one forward pass of a `K`-wide dual, `Hessian(p)` one
+/// `Gradient` is the reverse sweep of one tape pass (the gradient of a
+/// Hessian request, bit for bit), `Hessian(p)` one
 /// second-order tape pass ([`stencil_energy_gradient_hessian`]) then
 /// [`project_symmetric`].
 pub fn evaluate_stencil<S: Stencil<N, K> + ?Sized, const N: usize, const K: usize>(
@@ -103,12 +111,16 @@ pub fn evaluate_stencil<S: Stencil<N, K> + ?Sized, const N: usize, const K: usiz
     match need {
         Need::Energy => Evaluation::value_only(s.energy(x)),
         Need::Gradient => {
-            let (e, g) = gradient(|q| s.energy(&unflatten(&q)), &flatten(x));
-            if e.is_finite() {
-                Evaluation::with_gradient(e, g)
-            } else {
-                Evaluation::value_only(e)
-            }
+            // The reverse sweep of the same tape as a Hessian request, so
+            // that both give the same gradient bit for bit.
+            let q: [f64; K] = std::array::from_fn(|i| x[i / 3][i % 3]);
+            let (pass, v) = Pass::begin(&q);
+            let e = s.energy(&std::array::from_fn(|a| {
+                Vector3::new(v[3 * a], v[3 * a + 1], v[3 * a + 2])
+            }));
+            let mut g = SVector::<f64, K>::zeros();
+            let e = pass.gradient(e, g.as_mut_slice());
+            Evaluation::with_gradient(e, g)
         }
         Need::Hessian(projection) => {
             let (value, gradient, h) = stencil_energy_gradient_hessian(s, x);
@@ -344,8 +356,9 @@ mod tests {
                 1e-12,
             );
             // The trait defaults and AdOnly agree with the free functions:
-            // the bundled default is the one tape pass, bit for bit.
-            assert_eq!(m.first_piola(f), p1);
+            // the default is the one tape pass, bit for bit, and a gradient
+            // request gives the P of a Hessian request.
+            assert_eq!(m.first_piola(f), p);
             assert_eq!(m.psi_stress_tangent::<D, DD>(f), (psi_ad, p, a));
             assert_eq!(
                 AdOnly(PsiOnly(Borrowed(&m)))
