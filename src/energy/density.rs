@@ -68,7 +68,8 @@ use nalgebra::SMatrix;
 /// let e = m.evaluate::<3, 9>(&f, Need::Hessian(Projection::Abs));
 /// let p = m.first_piola(&f);                        // P alone (first-order AD)
 /// assert!((e.gradient - p).norm() < 1e-12 * p.norm());
-/// assert!((e.hessian - e.hessian.transpose()).norm() == 0.0);
+/// // Symmetric to round-off (an indefinite block goes through Q f(Λ) Qᵀ).
+/// assert!((e.hessian - e.hessian.transpose()).norm() <= 1e-12 * e.hessian.norm());
 /// ```
 pub trait EnergyDensity: Send + Sync {
     /// The energy density ψ(F) (per unit rest volume or area).
