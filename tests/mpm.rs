@@ -8,8 +8,7 @@ use ergon::energies::{Corotated, HalfSpaceBarrier, NeoHookean};
 use ergon::mesh::tet_box;
 use ergon::mpm::{Cfl, Collider, Condition, Grid, Material, Mpm, Path, Plasticity, Snow, Walls};
 use ergon::prelude::*;
-use std::alloc::{GlobalAlloc, Layout, System as Heap};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 fn lame(young: f64, poisson: f64) -> Lame {
     Lame::from_young_poisson(young, poisson).unwrap()
@@ -681,36 +680,9 @@ fn bad_input_gives_typed_errors() {
 // only on the threads of the pool under test.
 // ---------------------------------------------------------------------------
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-fn note() {
-    if COUNTED.try_with(|c| c.get()).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { Heap.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { Heap.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { Heap.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{ALLOCATIONS, COUNTED};
 
 #[test]
 fn no_allocation_per_step_after_the_first() {
