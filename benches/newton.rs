@@ -4,12 +4,24 @@
 //!
 //! `cargo bench --bench newton` (`ERGON_BENCH_SIZES=10,20`, default 10,20).
 //! Same problem as `benches/assembly.rs`, h = 1/30 s, density 1000.
+//!
+//! Group `implicit_step`: whole implicit Euler steps of the issue-11 cube
+//! (`tet_box([n; 3])`, Neo-Hookean E = 5·10⁵ Pa, ν = 0.4, ρ = 1000, clamped
+//! at x = 0, gravity, h = 1/60 s, 2 steps from rest, default Newton
+//! settings) per linear solver and thread count; the time is per step, and
+//! the Newton and linear iterations of each step are printed.
+//! `ERGON_STEP_SIZES` (default 20), `ERGON_STEP_SOLVERS` (default
+//! `cholesky,pcg,auto`), `ERGON_STEP_THREADS` (default `1,2`); an empty
+//! `ERGON_BENCH_SIZES=` skips the first group.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use ergon::assembly::Assembly;
 use ergon::energies::NeoHookean;
-use ergon::linear_solver::{Cholesky, LinearSolver, Pcg};
+use ergon::implicit_euler::ImplicitEuler;
+use ergon::integrator::Integrator;
+use ergon::linear_solver::{Auto, Cholesky, LinearSolver, Pcg};
 use ergon::mesh::tet_box;
+use ergon::newton::{Newton, NewtonSettings};
 use ergon::prelude::*;
 use ergon::System;
 use std::time::{Duration, Instant};
@@ -123,5 +135,107 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The issue-11 benchmark cube (see the module docs), at rest.
+fn cube(n: usize) -> System {
+    let mesh = tet_box([n; 3], Vector3::new(1.0, 1.0, 1.0));
+    let mut sys = System::new();
+    let lame = Lame::from_young_poisson(5e5, 0.4).unwrap();
+    let body = sys
+        .add_tet_mesh("cube", &mesh, NeoHookean::new(lame), 1000.0)
+        .unwrap();
+    for v in body {
+        if sys.position(v).x == 0.0 {
+            sys.fix_vertex(v).unwrap();
+        }
+    }
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys
+}
+
+fn list(var: &str, default: &str) -> Vec<String> {
+    std::env::var(var)
+        .unwrap_or_else(|_| default.into())
+        .split(',')
+        .map(|t| t.trim().to_string())
+        .filter(|t| !t.is_empty())
+        .collect()
+}
+
+fn solver(name: &str) -> Box<dyn LinearSolver> {
+    match name {
+        "cholesky" => Box::new(Cholesky::new()),
+        "pcg" => Box::new(Pcg::inexact_newton()),
+        "pcg-fixed" => Box::new(Pcg::new(1e-8, 10_000)),
+        "auto" => Box::new(Auto::new()),
+        other => panic!("unknown solver {other}"),
+    }
+}
+
+fn bench_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("implicit_step");
+    group
+        .sample_size(10)
+        .sampling_mode(criterion::SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(5));
+    let h = 1.0 / 60.0;
+    for n in list("ERGON_STEP_SIZES", "20") {
+        let n: usize = n.parse().unwrap();
+        let rest = cube(n);
+        for name in list("ERGON_STEP_SOLVERS", "cholesky,pcg,auto") {
+            for threads in list("ERGON_STEP_THREADS", "1,2") {
+                let threads: usize = threads.parse().unwrap();
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut euler = ImplicitEuler::new(Newton::with_solver(
+                    NewtonSettings::default(),
+                    solver(&name),
+                ));
+                let mut sys = cube(n);
+                // One untimed pair of steps: analysis, workspaces, and the
+                // iteration counts of the timed steps (deterministic).
+                pool.install(|| {
+                    for k in 0..2 {
+                        let t = Instant::now();
+                        let r = euler.step(&mut sys, h).unwrap();
+                        let newton = r.newton.as_ref().unwrap();
+                        eprintln!(
+                            "{} tets, {name}, {threads} thr, step {}: {:.3?}, {} Newton its, {} linear its, converged {}",
+                            6 * n * n * n,
+                            k + 1,
+                            t.elapsed(),
+                            newton.num_iterations(),
+                            newton.linear_iterations(),
+                            r.converged
+                        );
+                    }
+                });
+                let id =
+                    BenchmarkId::new(name.clone(), format!("{}tets/{threads}thr", 6 * n * n * n));
+                group.bench_function(id, |b| {
+                    b.iter_custom(|iters| {
+                        let mut total = Duration::ZERO;
+                        for _ in 0..iters {
+                            sys.positions_mut().copy_from_slice(rest.positions());
+                            sys.velocities_mut().fill(0.0);
+                            let t = Instant::now();
+                            pool.install(|| {
+                                for _ in 0..2 {
+                                    euler.step(&mut sys, h).unwrap();
+                                }
+                            });
+                            total += t.elapsed();
+                        }
+                        total / 2
+                    })
+                });
+            }
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_step);
 criterion_main!(benches);

@@ -12,8 +12,9 @@ use common::{plot::plot_series, progress, Args, TetFrames};
 use ergon::energies::Corotated;
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;
+use ergon::linear_solver::Cholesky;
 use ergon::mesh::{tet_box, TetMesh};
-use ergon::newton::NewtonSettings;
+use ergon::newton::{Newton, NewtonSettings};
 use ergon::prelude::*;
 use ergon::quasi_static::QuasiStatic;
 use ergon::{Projection, System};
@@ -65,13 +66,18 @@ fn main() -> Result<()> {
     let material = Corotated::new(Lame::from_young_poisson(YOUNG, 0.0)?);
     let exact = RHO * G * B * H * L.powi(4) / (8.0 * YOUNG * B * H.powi(3) / 12.0);
 
-    // Static equilibrium.
+    // Static equilibrium. The linear solver is picked explicitly here:
+    // without inertia a slender beam's stiffness matrix is ill-conditioned
+    // (bending), which a direct solve ignores and CG pays for in iterations,
+    // so Cholesky at any size (the default, `Auto`, would switch to PCG for
+    // large meshes; `Pcg::inexact_newton()` is the iterative choice).
     let (mut sys, mesh, tip) = beam(material)?;
-    let mut solver = QuasiStatic::with_settings(NewtonSettings {
+    let settings = NewtonSettings {
         tolerance: 1e-10,
         projection: Projection::None,
         ..Default::default()
-    });
+    };
+    let mut solver = QuasiStatic::new(Newton::with_solver(settings, Box::new(Cholesky::new())));
     let report = solver.solve(&mut sys)?;
     let static_tip = tip_deflection(&sys, &mesh, &tip);
     println!(

@@ -5,9 +5,10 @@ mod common;
 
 use common::{deform, LineSpring};
 use ergon::energies::NeoHookean;
+use ergon::energies::Spring;
 use ergon::implicit_euler::{Dynamics, ImplicitEuler};
 use ergon::integrator::Integrator;
-use ergon::linear_solver::{Cholesky, LinearSolver, Pcg};
+use ergon::linear_solver::{Cholesky, LinearSolver, Pcg, Preconditioner};
 use ergon::mesh::tet_box;
 use ergon::newton::{Convergence, Newton, NewtonSettings};
 use ergon::prelude::*;
@@ -43,11 +44,14 @@ fn newton_converges_quadratically_near_the_solution() {
     });
     let report = euler.step(&mut sys, 0.1).unwrap();
     let newton = report.newton.unwrap();
-    assert!(newton.converged, "{newton}");
+    // Tolerance 0 is out of reach: the solve runs to round-off and says so.
+    assert_eq!(newton.termination, Termination::RoundOff, "{newton}");
     // Asymptotic range: pairs (k, k+1) where a full Newton step was taken
     // from iterate k with λ_k² < 10 (λ is computed from g and d, accurate
     // far below the round-off of e).
-    let it = &newton.iterations;
+    // The last iteration is the one that stalled: its direction is
+    // round-off noise, not part of the asymptotic range.
+    let it = &newton.iterations[..newton.iterations.len() - 1];
     let pairs: Vec<usize> = (0..it.len() - 1)
         .filter(|&k| it[k].alpha == 1.0 && it[k].decrement < 10.0)
         .collect();
@@ -315,4 +319,171 @@ fn nested_dissection_is_a_permutation_and_cholesky_orderings_agree() {
         .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
     assert!(diff < 1e-12, "{diff}");
     assert!(residual(&a, &x1, &b) < 1e-12);
+}
+
+/// The chain of tests/data/spring_chain_reference.py: 5 vertices, vertex 0
+/// pinned 30 m up (a large gravitational energy: the last Newton steps'
+/// energy changes fall below its rounding error), springs k = 40, l = 1.
+fn reference_chain() -> System {
+    let masses = [1.0, 0.7, 1.3, 0.9, 1.1];
+    let start = [
+        Vector3::new(0.0, 0.0, 30.0),
+        Vector3::new(1.1, 0.2, 30.0),
+        Vector3::new(1.6, 1.1, 30.3),
+        Vector3::new(2.5, 1.4, 29.8),
+        Vector3::new(3.2, 2.3, 30.1),
+    ];
+    let mut sys = System::new();
+    sys.add_vertices(&start).unwrap();
+    for (v, &m) in masses.iter().enumerate() {
+        sys.set_mass(v, m).unwrap();
+    }
+    sys.fix_vertex(0).unwrap();
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    let pairs: Vec<[usize; 2]> = (0..4).map(|a| [a, a + 1]).collect();
+    let springs = pairs
+        .iter()
+        .map(|&[a, b]| {
+            Spring::new(&[start[a], start[b]])
+                .unwrap()
+                .with_rest_length(1.0)
+                .unwrap()
+                .with_stiffness(40.0)
+                .unwrap()
+        })
+        .collect();
+    sys.add_elements("springs", pairs, springs).unwrap();
+    sys
+}
+
+#[test]
+fn tight_tolerance_matches_a_60_digit_reference_trajectory() {
+    // Reference: tests/data/spring_chain_reference.py (mpmath, 60 digits,
+    // its own hand-derived forces and Jacobian), 25 steps of h = 1/50.
+    let reference: Vec<Vec<f64>> = include_str!("data/spring_chain_reference.txt")
+        .lines()
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|t| t.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(reference.len(), 25);
+    let mut sys = reference_chain();
+    let mut euler = ImplicitEuler::with_settings(NewtonSettings {
+        tolerance: 1e-12,
+        projection: Projection::None,
+        ..Default::default()
+    });
+    let rel = |a: &[f64], b: &[f64]| {
+        let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+        let n: f64 = b.iter().map(|y| y * y).sum();
+        (d / n).sqrt()
+    };
+    let (mut worst_x, mut worst_v) = (0.0f64, 0.0f64);
+    for (n, row) in reference.iter().enumerate() {
+        let report = euler.step(&mut sys, 1.0 / 50.0).unwrap();
+        let newton = report.newton.as_ref().unwrap();
+        assert_eq!(
+            newton.termination,
+            Termination::Converged,
+            "step {n}: {newton}"
+        );
+        let x = &sys.positions()[3..];
+        let v = &sys.velocities()[3..];
+        let (ex, ev) = (rel(x, &row[..12]), rel(v, &row[12..]));
+        worst_x = worst_x.max(ex);
+        worst_v = worst_v.max(ev);
+        assert!(
+            ex <= 1e-10 && ev <= 1e-10,
+            "step {n}: x {ex:.2e}, v {ev:.2e}\n{newton}"
+        );
+    }
+    eprintln!("worst relative error over 25 steps: x {worst_x:.2e}, v {worst_v:.2e}");
+}
+
+#[test]
+fn an_unreachable_tolerance_reports_a_stall_with_its_residual() {
+    // ‖d‖∞/h ≤ 1e-30 is below what f64 can resolve at |x| ≈ 1: the solve
+    // must say that it stalled at round-off, with the residual it reached.
+    let mut sys = reference_chain();
+    let mut euler = ImplicitEuler::with_settings(NewtonSettings {
+        tolerance: 1e-30,
+        projection: Projection::None,
+        ..Default::default()
+    });
+    let report = euler.step(&mut sys, 1.0 / 50.0).unwrap();
+    let newton = report.newton.as_ref().unwrap();
+    assert_eq!(newton.termination, Termination::RoundOff, "{newton}");
+    assert!(!newton.converged && !report.converged);
+    // The achieved residual: finite, above the tolerance asked, and at
+    // round-off level (‖d‖∞/h of a few ulps of x over h).
+    let r = newton.residual;
+    assert!(
+        r.is_finite() && r > 1e-30 && r < 1e-10,
+        "residual {r}: {newton}"
+    );
+    assert!(newton.iterations.len() < 50, "{newton}");
+}
+
+#[test]
+fn block_jacobi_pcg_reaches_its_tolerance_on_a_stiff_soft_mesh() {
+    // Half the tets 10⁴ times stiffer than the others, quasi-static-like
+    // (a tiny mass term): the Hessian's condition number is far beyond a
+    // homogeneous mesh's. The TRUE residual ‖b − Ax‖/‖b‖ is checked, not
+    // CG's recurrence.
+    let mesh = tet_box([8, 3, 3], Vector3::new(2.0, 0.75, 0.75));
+    let mut sys = System::new();
+    sys.add_vertices(&mesh.vertices).unwrap();
+    let (stiff, soft): (Vec<[usize; 4]>, Vec<[usize; 4]>) = mesh
+        .tets
+        .iter()
+        .partition(|t| t.iter().map(|&v| mesh.vertices[v].x).sum::<f64>() / 4.0 < 1.0);
+    let material = |e: f64| NeoHookean::new(Lame::from_young_poisson(e, 0.4).unwrap());
+    sys.add_tets("stiff", &stiff, material(1e8), 1000.0)
+        .unwrap();
+    sys.add_tets("soft", &soft, material(1e4), 1000.0).unwrap();
+    for v in 0..sys.num_vertices() {
+        if sys.position(v).x == 0.0 {
+            sys.fix_vertex(v).unwrap();
+        }
+        let p = deform(&sys.position(v), 0.3);
+        sys.positions_mut()[3 * v..3 * v + 3].copy_from_slice(p.as_slice());
+    }
+    let mut asm = ergon::assembly::Assembly::new(&sys).unwrap();
+    let x = sys.positions().to_vec();
+    let mut g = vec![0.0; sys.num_dofs()];
+    asm.gradient_hessian(&sys, &x, &mut g, Projection::Abs)
+        .unwrap();
+    asm.add_diagonal(|d| sys.masses()[d / 3]);
+    let a = asm.hessian();
+    let b: Vec<f64> = asm.free_dofs().iter().map(|&d| -g[d]).collect();
+    let b_norm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let true_residual = |x: &[f64]| {
+        let mut ax = vec![0.0; x.len()];
+        ergon::linear_solver::symmetric_mat_vec(a, x, &mut ax);
+        ax.iter()
+            .zip(&b)
+            .map(|(p, q)| (q - p) * (q - p))
+            .sum::<f64>()
+            .sqrt()
+            / b_norm
+    };
+    let mut iterations = Vec::new();
+    for preconditioner in [Preconditioner::BlockJacobi, Preconditioner::Jacobi] {
+        let mut pcg = Pcg::new(1e-8, 20_000);
+        pcg.preconditioner = preconditioner;
+        let mut x = vec![0.0; b.len()];
+        let info = pcg.solve(a, &b, &mut x).unwrap();
+        assert!(info.converged, "{preconditioner:?}: {info:?}");
+        let r = true_residual(&x);
+        assert!(
+            r <= 1e-8,
+            "{preconditioner:?}: true residual {r:.3e}, {info:?}"
+        );
+        iterations.push(info.iterations);
+    }
+    // The 3×3 blocks pay: fewer iterations than point Jacobi.
+    assert!(iterations[0] < iterations[1], "{iterations:?}");
 }

@@ -42,7 +42,7 @@
 //! | [`crate::assembly::Assembly`] | pattern once; parallel, deterministic ∇W and sparse ∇²W (free DOFs) per evaluation |
 //! | [`crate::projection::Projection`] | per-element PSD projection (none, clamp, abs), analytic for built-in materials |
 //! | [`crate::newton::Newton`] | Newton + Armijo line search on any [`crate::newton::Objective`] |
-//! | [`crate::linear_solver`] | [`Cholesky`](crate::linear_solver::Cholesky) (symbolic once, shift fallback) and Jacobi [`Pcg`](crate::linear_solver::Pcg) |
+//! | [`crate::linear_solver`] | [`Cholesky`](crate::linear_solver::Cholesky) (symbolic once, shift fallback), block-Jacobi [`Pcg`](crate::linear_solver::Pcg) and the default [`Auto`](crate::linear_solver::Auto) |
 //! | [`crate::implicit_euler::ImplicitEuler`] | one step = Newton on the incremental potential |
 //! | [`crate::quasi_static::QuasiStatic`] | equilibrium W_int − f·x → min, with load steps |
 //! | [`crate::integrator::Integrator`] | `step(&mut System, h) -> Result<StepReport>`, shared with explicit schemes |

@@ -1,20 +1,28 @@
 //! Sparse symmetric linear solvers behind one small trait.
 //!
-//! - [`Cholesky`]: faer's sparse LLᵀ. The symbolic analysis (AMD ordering,
-//!   elimination tree, supernodes) is computed once per sparsity pattern and
-//!   reused; each solve refactors numerically into preallocated storage.
-//!   When the matrix is not numerically positive definite (projection off,
-//!   or rigid modes in a quasi-static problem), it retries with a diagonal
-//!   shift A + τI, τ = 10⁻⁸ · max|Aᵢᵢ| multiplied by 100 per retry (at most
-//!   8 retries); the shift used is reported. A + τI is positive definite for
-//!   τ > −λ_min, so the Newton direction stays a descent direction.
-//! - [`Pcg`]: Jacobi-preconditioned conjugate gradients on the symmetric CSC
-//!   matrix (both triangles stored), with a deterministic parallel
-//!   matrix–vector product. On negative curvature (pᵀAp ≤ 0) it stops and
-//!   returns the current iterate, or the preconditioned gradient direction
-//!   M⁻¹b on the first iteration (truncated-Newton CG, Nocedal & Wright
-//!   §7.1), which is still a descent direction for Newton.
+//! - [`Cholesky`]: faer's sparse LLᵀ. The symbolic analysis (nested
+//!   dissection or AMD ordering, elimination tree, supernodes) is computed
+//!   once per sparsity pattern and reused; each solve refactors numerically
+//!   into preallocated storage, split for a fixed number of tasks
+//!   ([`Cholesky::factor_threads`]), so the factor is bit-identical for any
+//!   rayon pool. When the matrix is not numerically positive definite
+//!   (projection off, or rigid modes in a quasi-static problem), it retries
+//!   with a diagonal shift A + τI, τ = 10⁻⁸ · max|Aᵢᵢ| multiplied by 100 per
+//!   retry (at most 8 retries); the shift used is reported. A + τI is
+//!   positive definite for τ > −λ_min, so the Newton direction stays a
+//!   descent direction.
+//! - [`Pcg`]: conjugate gradients on the symmetric CSC matrix (both
+//!   triangles stored), preconditioned by 3×3 block Jacobi ([`BlockJacobi`])
+//!   or point Jacobi, warm started, with a fixed or an Eisenstat–Walker
+//!   ([`Forcing`]) tolerance, and deterministic parallel kernels (fixed
+//!   chunks, partial sums added in order). On negative curvature (pᵀAp ≤ 0)
+//!   it stops and returns the current iterate, or the preconditioned
+//!   gradient direction M⁻¹b on the first iteration (truncated-Newton CG,
+//!   Nocedal & Wright §7.1), which is still a descent direction for Newton.
+//! - [`Auto`], the default of [`crate::newton::Newton`]: Cholesky below
+//!   [`AUTO_PCG_FROM`] unknowns, inexact-Newton PCG from there.
 
+pub use super::block_jacobi::BlockJacobi;
 use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -37,6 +45,9 @@ pub struct LinearSolveInfo {
     /// Relative residual ‖b − A x‖ / ‖b‖ reached (CG; 0 for Cholesky, which
     /// is direct).
     pub residual: f64,
+    /// Relative tolerance the solve was asked to reach (CG: fixed, or the
+    /// Eisenstat–Walker η of this Newton iteration; 0 for Cholesky).
+    pub tolerance: f64,
     /// `false` when CG hit its iteration limit or negative curvature.
     pub converged: bool,
     /// Wall time of the solve (factorization included).
@@ -56,6 +67,13 @@ pub trait LinearSolver: Send {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<LinearSolveInfo>;
+
+    /// Announces that the systems solved next belong to a new nonlinear
+    /// solve (a new time step or load step); [`crate::newton::Newton`]
+    /// calls it at the start of every minimization. Iterative solvers reset
+    /// their forcing term and pick their warm start by it; the default does
+    /// nothing.
+    fn begin_sequence(&mut self) {}
 }
 
 /// The sparsity pattern a solver was analyzed for.
@@ -113,6 +131,12 @@ pub struct Cholesky {
     pub shift_growth: f64,
     /// Maximum number of shifted retries (default 8).
     pub max_retries: usize,
+    /// Threads the numeric factorization and the triangular solves are
+    /// split for (default 1: sequential). faer splits its dense supernode
+    /// kernels into this many tasks whatever the size of the rayon pool that
+    /// runs them, so the result depends on this number only, never on the
+    /// pool: bit-identical for any thread count.
+    pub factor_threads: usize,
 }
 
 impl std::fmt::Debug for Cholesky {
@@ -146,6 +170,16 @@ impl Cholesky {
             initial_shift: 1e-8,
             shift_growth: 100.0,
             max_retries: 8,
+            factor_threads: 1,
+        }
+    }
+
+    /// The faer parallelism of the numeric phase (see
+    /// [`Cholesky::factor_threads`]).
+    fn par(&self) -> faer::Par {
+        match self.factor_threads {
+            0 | 1 => faer::Par::Seq,
+            k => faer::Par::rayon(k),
         }
     }
 
@@ -171,7 +205,7 @@ impl Cholesky {
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| Error::LinearSolver(format!("symbolic Cholesky: {e:?}")))?;
-        let par = faer::get_global_parallelism();
+        let par = self.par();
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, par),
@@ -203,6 +237,7 @@ impl Cholesky {
 
     /// Numeric factorization of `values` (on the analyzed pattern).
     fn factorize(&mut self, values: Option<&[f64]>, a: SparseColMatRef<'_, usize, f64>) -> bool {
+        let par = self.par();
         let symbolic = self.symbolic.as_ref().expect("analyzed");
         let m = match values {
             Some(v) => SparseColMatRef::new(a.symbolic(), v),
@@ -214,7 +249,7 @@ impl Cholesky {
                 m,
                 Side::Lower,
                 LltRegularization::default(),
-                faer::get_global_parallelism(),
+                par,
                 MemStack::new(&mut self.stack),
                 Default::default(),
             )
@@ -283,16 +318,12 @@ impl LinearSolver for Cholesky {
                 )));
             }
         }
+        let par = self.par();
         let symbolic = self.symbolic.as_ref().expect("analyzed");
         let llt = faer::sparse::linalg::cholesky::LltRef::new(symbolic, &self.factor);
         self.rhs.copy_from_slice(b);
         let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs, n, 1);
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            rhs,
-            faer::get_global_parallelism(),
-            MemStack::new(&mut self.stack),
-        );
+        llt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut self.stack));
         x.copy_from_slice(&self.rhs);
         if !x.iter().all(|v| v.is_finite()) {
             return Err(Error::LinearSolver("non-finite Cholesky solution".into()));
@@ -301,6 +332,7 @@ impl LinearSolver for Cholesky {
             iterations: attempts,
             shift,
             residual: 0.0,
+            tolerance: 0.0,
             converged: true,
             time: start.elapsed(),
         })
@@ -468,18 +500,96 @@ pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Vec<
     g.order
 }
 
-/// Jacobi-preconditioned conjugate gradients (see the [module docs](self)).
+/// Preconditioner of [`Pcg`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Preconditioner {
+    /// Point Jacobi, M = diag(A).
+    Jacobi,
+    /// 3×3 block Jacobi, one block per vertex ([`BlockJacobi`]).
+    #[default]
+    BlockJacobi,
+}
+
+/// How [`Pcg`] picks the relative tolerance η of each solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Forcing {
+    /// Every solve to [`Pcg::tolerance`].
+    Fixed,
+    /// Eisenstat–Walker (1996), choice 2, for inexact Newton: the first
+    /// solve of a sequence (see [`LinearSolver::begin_sequence`]) uses
+    /// η₀ = `eta_max`, then η_k = γ (‖b_k‖ / ‖b_{k−1}‖)^α (b = −∇e, so this
+    /// is the gradient reduction of the last Newton step), safeguarded by
+    /// η_k ≥ γ η_{k−1}^α when γ η_{k−1}^α > 0.1, and clamped to
+    /// [[`Pcg::tolerance`], `eta_max`]. Early Newton iterations, far from
+    /// the solution, are solved loosely; the last ones tightly.
+    EisenstatWalker {
+        /// γ ∈ (0, 1] (EW recommend 0.9).
+        gamma: f64,
+        /// α ∈ (1, 2] (EW recommend 2).
+        alpha: f64,
+        /// Largest η (EW recommend < 1).
+        eta_max: f64,
+    },
+}
+
+impl Forcing {
+    /// Eisenstat–Walker with γ = 0.9, α = 2 and η_max = `eta_max`.
+    pub fn eisenstat_walker(eta_max: f64) -> Self {
+        Forcing::EisenstatWalker {
+            gamma: 0.9,
+            alpha: 2.0,
+            eta_max,
+        }
+    }
+}
+
+/// Rows per parallel chunk of the CG kernels: fixed (a multiple of 3, the
+/// block size), so partial sums are formed over the same index ranges and
+/// added in the same order for any thread count.
+const CG_CHUNK: usize = 3 * 1024;
+
+/// Restarts of [`Pcg`] from the true residual when the recurrence residual
+/// has converged but b − A x has not.
+const MAX_RESTARTS: usize = 3;
+
+/// Preconditioned conjugate gradients (see the [module docs](self)):
+/// [`Preconditioner::BlockJacobi`] by default, warm started from the
+/// previous solution scaled to minimize the quadratic model, with a fixed
+/// or an [Eisenstat–Walker](Forcing::EisenstatWalker) relative tolerance.
+///
+/// Every reduction is a sum of per-chunk partial sums over fixed index
+/// ranges, added in order: the iterates are bit-identical for any number
+/// of threads.
 #[derive(Debug, Clone)]
 pub struct Pcg {
-    /// Relative residual tolerance ‖b − A x‖ ≤ tol ‖b‖ (default 10⁻⁸).
+    /// Relative residual tolerance ‖b − A x‖ ≤ tol ‖b‖ (default 10⁻⁸); with
+    /// [`Forcing::EisenstatWalker`] the smallest η used.
     pub tolerance: f64,
     /// Iteration limit (default 10 000).
     pub max_iterations: usize,
+    /// The preconditioner (default [`Preconditioner::BlockJacobi`]).
+    pub preconditioner: Preconditioner,
+    /// The tolerance rule (default [`Forcing::Fixed`]).
+    pub forcing: Forcing,
+    /// Start from α x_prev, with x_prev the previous solution (the previous
+    /// Newton direction; at the start of a sequence, the first solution of
+    /// the previous sequence: the previous time step's first direction) and
+    /// α = bᵀx_prev / x_prevᵀA x_prev the minimizer of the quadratic model
+    /// along it, when α > 0 (default `true`). Costs one product with A.
+    pub warm_start: bool,
     r: Vec<f64>,
     z: Vec<f64>,
     p: Vec<f64>,
     q: Vec<f64>,
     inv_diag: Vec<f64>,
+    blocks: BlockJacobi,
+    partial: Vec<[f64; 2]>,
+    last: Vec<f64>,
+    first: Vec<f64>,
+    previous_first: Vec<f64>,
+    at_first: bool,
+    previous_b_norm: f64,
+    previous_eta: f64,
 }
 
 impl Default for Pcg {
@@ -489,16 +599,84 @@ impl Default for Pcg {
 }
 
 impl Pcg {
-    /// CG with relative tolerance `tolerance` and at most `max_iterations`.
+    /// Block-Jacobi CG to relative tolerance `tolerance` ([`Forcing::Fixed`])
+    /// in at most `max_iterations`, warm started.
     pub fn new(tolerance: f64, max_iterations: usize) -> Self {
         Self {
             tolerance,
             max_iterations,
+            preconditioner: Preconditioner::default(),
+            forcing: Forcing::Fixed,
+            warm_start: true,
             r: Vec::new(),
             z: Vec::new(),
             p: Vec::new(),
             q: Vec::new(),
             inv_diag: Vec::new(),
+            blocks: BlockJacobi::new(),
+            partial: Vec::new(),
+            last: Vec::new(),
+            first: Vec::new(),
+            previous_first: Vec::new(),
+            at_first: true,
+            previous_b_norm: 0.0,
+            previous_eta: 0.0,
+        }
+    }
+
+    /// The inexact-Newton configuration used by [`Auto`] for large systems:
+    /// block Jacobi, warm starts, [`Forcing::eisenstat_walker`] with
+    /// η_max = 0.1, down to η = 10⁻⁸.
+    pub fn inexact_newton() -> Self {
+        let mut pcg = Self::new(1e-8, 10_000);
+        pcg.forcing = Forcing::eisenstat_walker(0.1);
+        pcg
+    }
+
+    /// The relative tolerance of the next solve, for a right-hand side of
+    /// norm `b_norm`.
+    fn next_eta(&mut self, b_norm: f64) -> f64 {
+        let eta = match self.forcing {
+            Forcing::Fixed => self.tolerance,
+            Forcing::EisenstatWalker {
+                gamma,
+                alpha,
+                eta_max,
+            } => {
+                let eta = if self.at_first || self.previous_b_norm <= 0.0 {
+                    eta_max
+                } else {
+                    let mut eta = gamma * (b_norm / self.previous_b_norm).powf(alpha);
+                    let guard = gamma * self.previous_eta.powf(alpha);
+                    if guard > 0.1 {
+                        eta = eta.max(guard);
+                    }
+                    eta.min(eta_max)
+                };
+                eta.max(self.tolerance)
+            }
+        };
+        self.previous_b_norm = b_norm;
+        self.previous_eta = eta;
+        eta
+    }
+}
+
+/// z = M⁻¹ r on the rows from `first_row` (a multiple of 3).
+fn precondition(
+    kind: Preconditioner,
+    blocks: &BlockJacobi,
+    inv_diag: &[f64],
+    first_row: usize,
+    r: &[f64],
+    z: &mut [f64],
+) {
+    match kind {
+        Preconditioner::BlockJacobi => blocks.apply_range(first_row, r, z),
+        Preconditioner::Jacobi => {
+            for ((z, r), d) in z.iter_mut().zip(r).zip(&inv_diag[first_row..]) {
+                *z = d * r;
+            }
         }
     }
 }
@@ -520,13 +698,51 @@ pub fn symmetric_mat_vec(a: SparseColMatRef<'_, usize, f64>, x: &[f64], y: &mut 
     });
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    // Fixed-size chunks summed in order: deterministic for any thread count.
-    let n = a.len();
-    crate::term::deterministic_sum(n.div_ceil(256), &|c| {
-        let r = c * 256..((c + 1) * 256).min(n);
-        a[r.clone()].iter().zip(&b[r]).map(|(x, y)| x * y).sum()
-    })
+/// q = A p chunk by chunk, with the partial sums of pᵀq per chunk in
+/// `partial[c][0]`; returns pᵀq (partials added in order).
+fn mat_vec_dot(
+    a: SparseColMatRef<'_, usize, f64>,
+    p: &[f64],
+    q: &mut [f64],
+    partial: &mut [[f64; 2]],
+) -> f64 {
+    let s = a.symbolic();
+    let (col_ptr, row_idx, val) = (s.col_ptr(), s.row_idx(), a.val());
+    q.par_chunks_mut(CG_CHUNK)
+        .zip(partial.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, (chunk, part))| {
+            let mut dot = 0.0;
+            for (k, qj) in chunk.iter_mut().enumerate() {
+                let j = c * CG_CHUNK + k;
+                let mut acc = 0.0;
+                for t in col_ptr[j]..col_ptr[j + 1] {
+                    acc += val[t] * p[row_idx[t]];
+                }
+                *qj = acc;
+                dot += acc * p[j];
+            }
+            part[0] = dot;
+        });
+    partial.iter().map(|p| p[0]).sum()
+}
+
+/// Σ aᵢbᵢ and Σ bᵢ² by fixed chunks, added in order.
+fn dot2(a: &[f64], b: &[f64], partial: &mut [[f64; 2]]) -> (f64, f64) {
+    partial
+        .par_iter_mut()
+        .zip(a.par_chunks(CG_CHUNK).zip(b.par_chunks(CG_CHUNK)))
+        .for_each(|(part, (a, b))| {
+            let (mut ab, mut bb) = (0.0, 0.0);
+            for (x, y) in a.iter().zip(b) {
+                ab += x * y;
+                bb += y * y;
+            }
+            *part = [ab, bb];
+        });
+    partial
+        .iter()
+        .fold((0.0, 0.0), |(s, t), p| (s + p[0], t + p[1]))
 }
 
 impl LinearSolver for Pcg {
@@ -534,7 +750,11 @@ impl LinearSolver for Pcg {
         "pcg"
     }
 
-    #[allow(clippy::needless_range_loop)] // the vectors are updated in lockstep
+    fn begin_sequence(&mut self) {
+        std::mem::swap(&mut self.first, &mut self.previous_first);
+        self.at_first = true;
+    }
+
     fn solve(
         &mut self,
         a: SparseColMatRef<'_, usize, f64>,
@@ -550,85 +770,235 @@ impl LinearSolver for Pcg {
                 got: b.len(),
             });
         }
-        for v in [
-            &mut self.r,
-            &mut self.z,
-            &mut self.p,
-            &mut self.q,
-            &mut self.inv_diag,
-        ] {
+        for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
             v.resize(n, 0.0);
         }
-        let s = a.symbolic();
-        for j in 0..n {
-            let rows = s.row_idx_of_col_raw(j);
-            let d = rows
-                .iter()
-                .position(|&i| i == j)
-                .map(|p| a.val()[s.col_ptr()[j] + p])
-                .unwrap_or(0.0);
-            self.inv_diag[j] = if d > 0.0 && d.is_finite() {
-                1.0 / d
-            } else {
-                1.0
-            };
+        self.partial.resize(n.div_ceil(CG_CHUNK), [0.0; 2]);
+        match self.preconditioner {
+            Preconditioner::BlockJacobi => self.blocks.update(a),
+            Preconditioner::Jacobi => {
+                self.inv_diag.resize(n, 0.0);
+                let s = a.symbolic();
+                for j in 0..n {
+                    let rows = s.row_idx_of_col_raw(j);
+                    let d = rows
+                        .iter()
+                        .position(|&i| i == j)
+                        .map(|p| a.val()[s.col_ptr()[j] + p])
+                        .unwrap_or(0.0);
+                    self.inv_diag[j] = if d > 0.0 && d.is_finite() {
+                        1.0 / d
+                    } else {
+                        1.0
+                    };
+                }
+            }
         }
-        x.fill(0.0);
-        self.r.copy_from_slice(b);
-        let b_norm = dot(b, b).sqrt();
+        let (_, bb) = dot2(b, b, &mut self.partial);
+        let b_norm = bb.sqrt();
+        let eta = self.next_eta(b_norm);
         let mut info = LinearSolveInfo {
             converged: true,
             ..Default::default()
         };
+        x.fill(0.0);
+        self.r.copy_from_slice(b);
         if b_norm == 0.0 {
             info.time = start.elapsed();
             return Ok(info);
         }
-        for j in 0..n {
-            self.z[j] = self.inv_diag[j] * self.r[j];
+        // Warm start: x₀ = α x_prev along the previous solution.
+        let guess = if self.at_first {
+            &self.previous_first
+        } else {
+            &self.last
+        };
+        if self.warm_start && guess.len() == n {
+            self.p.copy_from_slice(guess);
+            let pap = mat_vec_dot(a, &self.p, &mut self.q, &mut self.partial);
+            let (bp, _) = dot2(b, &self.p, &mut self.partial);
+            let alpha = bp / pap;
+            if pap > 0.0 && alpha > 0.0 && alpha.is_finite() {
+                for j in 0..n {
+                    x[j] = alpha * self.p[j];
+                    self.r[j] = b[j] - alpha * self.q[j];
+                }
+            }
+        }
+        {
+            let (blocks, inv_diag, kind) = (&self.blocks, &self.inv_diag, self.preconditioner);
+            self.z
+                .par_chunks_mut(CG_CHUNK)
+                .zip(self.r.par_chunks(CG_CHUNK))
+                .enumerate()
+                .for_each(|(c, (z, r))| precondition(kind, blocks, inv_diag, c * CG_CHUNK, r, z));
         }
         self.p.copy_from_slice(&self.z);
-        let mut rz = dot(&self.r, &self.z);
-        let mut r_norm = b_norm;
+        let (mut rz, rr) = dot2(&self.z, &self.r, &mut self.partial);
+        let mut r_norm = rr.sqrt();
         let mut k = 0;
+        let mut restarts = 0;
         while k < self.max_iterations {
-            if r_norm <= self.tolerance * b_norm {
-                break;
+            if r_norm <= eta * b_norm {
+                // The recurrence residual drifts from b − A x on
+                // ill-conditioned systems: check the true one, and restart
+                // CG from it if it is not there yet.
+                mat_vec_dot(a, x, &mut self.q, &mut self.partial);
+                for ((r, b), q) in self.r.iter_mut().zip(b).zip(&self.q) {
+                    *r = b - q;
+                }
+                let (_, rr) = dot2(&self.r, &self.r, &mut self.partial);
+                r_norm = rr.sqrt();
+                if r_norm <= eta * b_norm || restarts == MAX_RESTARTS {
+                    break;
+                }
+                restarts += 1;
+                let (blocks, inv_diag, kind) = (&self.blocks, &self.inv_diag, self.preconditioner);
+                self.z
+                    .par_chunks_mut(CG_CHUNK)
+                    .zip(self.r.par_chunks(CG_CHUNK))
+                    .enumerate()
+                    .for_each(|(c, (z, r))| {
+                        precondition(kind, blocks, inv_diag, c * CG_CHUNK, r, z)
+                    });
+                self.p.copy_from_slice(&self.z);
+                rz = dot2(&self.z, &self.r, &mut self.partial).0;
             }
-            symmetric_mat_vec(a, &self.p, &mut self.q);
-            let pq = dot(&self.p, &self.q);
+            let pq = mat_vec_dot(a, &self.p, &mut self.q, &mut self.partial);
             if pq.is_nan() || pq <= 0.0 {
                 // Negative curvature: truncated CG.
-                if k == 0 {
+                if k == 0 && x.iter().all(|&v| v == 0.0) {
                     x.copy_from_slice(&self.z);
                 }
                 info.converged = false;
                 break;
             }
             let alpha = rz / pq;
-            for j in 0..n {
-                x[j] += alpha * self.p[j];
-                self.r[j] -= alpha * self.q[j];
-                self.z[j] = self.inv_diag[j] * self.r[j];
-            }
-            let rz_new = dot(&self.r, &self.z);
+            // x += α p, r −= α q, z = M⁻¹ r, with rᵀz and rᵀr per chunk.
+            let (p, q) = (&self.p, &self.q);
+            let (blocks, inv_diag, kind) = (&self.blocks, &self.inv_diag, self.preconditioner);
+            self.partial
+                .par_iter_mut()
+                .zip(x.par_chunks_mut(CG_CHUNK))
+                .zip(self.r.par_chunks_mut(CG_CHUNK))
+                .zip(self.z.par_chunks_mut(CG_CHUNK))
+                .enumerate()
+                .for_each(|(c, (((part, x), r), z))| {
+                    let lo = c * CG_CHUNK;
+                    for (i, (x, r)) in x.iter_mut().zip(r.iter_mut()).enumerate() {
+                        *x += alpha * p[lo + i];
+                        *r -= alpha * q[lo + i];
+                    }
+                    precondition(kind, blocks, inv_diag, lo, r, z);
+                    let (mut rz, mut rr) = (0.0, 0.0);
+                    for (r, z) in r.iter().zip(z.iter()) {
+                        rz += r * z;
+                        rr += r * r;
+                    }
+                    *part = [rz, rr];
+                });
+            let (rz_new, rr) = self
+                .partial
+                .iter()
+                .fold((0.0, 0.0), |(s, t), p| (s + p[0], t + p[1]));
             let beta = rz_new / rz;
             rz = rz_new;
-            for j in 0..n {
-                self.p[j] = self.z[j] + beta * self.p[j];
-            }
-            r_norm = dot(&self.r, &self.r).sqrt();
+            let z = &self.z;
+            self.p
+                .par_chunks_mut(CG_CHUNK)
+                .enumerate()
+                .for_each(|(c, p)| {
+                    for (i, p) in p.iter_mut().enumerate() {
+                        *p = z[c * CG_CHUNK + i] + beta * *p;
+                    }
+                });
+            r_norm = rr.sqrt();
             k += 1;
         }
-        if r_norm > self.tolerance * b_norm {
+        if r_norm > eta * b_norm {
             info.converged = false;
         }
         info.iterations = k;
         info.residual = r_norm / b_norm;
+        info.tolerance = eta;
         info.time = start.elapsed();
         if !x.iter().all(|v| v.is_finite()) {
             return Err(Error::LinearSolver("non-finite CG iterate".into()));
         }
+        self.last.clear();
+        self.last.extend_from_slice(x);
+        if self.at_first {
+            self.first.clear();
+            self.first.extend_from_slice(x);
+            self.at_first = false;
+        }
         Ok(info)
+    }
+}
+
+/// Systems with at least this many unknowns go to [`Pcg`] in [`Auto`]
+/// (measured: see BENCHMARKS.md).
+pub const AUTO_PCG_FROM: usize = 20_000;
+
+/// The default linear solver of [`crate::newton::Newton`]: sparse
+/// [`Cholesky`] for systems of fewer than [`Auto::pcg_from`] unknowns,
+/// inexact-Newton [`Pcg`] ([`Pcg::inexact_newton`]: block Jacobi, warm
+/// starts, Eisenstat–Walker forcing) from there, the faster of the two at
+/// each size on the benchmark cube (BENCHMARKS.md).
+#[derive(Debug)]
+pub struct Auto {
+    /// Size from which PCG is used (default [`AUTO_PCG_FROM`]).
+    pub pcg_from: usize,
+    /// The direct solver (its settings may be changed).
+    pub cholesky: Cholesky,
+    /// The iterative solver (its settings may be changed).
+    pub pcg: Pcg,
+    last_pcg: bool,
+}
+
+impl Default for Auto {
+    fn default() -> Self {
+        Self {
+            pcg_from: AUTO_PCG_FROM,
+            cholesky: Cholesky::new(),
+            pcg: Pcg::inexact_newton(),
+            last_pcg: false,
+        }
+    }
+}
+
+impl Auto {
+    /// The automatic choice with the default threshold.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+impl LinearSolver for Auto {
+    fn name(&self) -> &str {
+        if self.last_pcg {
+            "auto: pcg"
+        } else {
+            "auto: cholesky"
+        }
+    }
+
+    fn begin_sequence(&mut self) {
+        self.pcg.begin_sequence();
+        self.cholesky.begin_sequence();
+    }
+
+    fn solve(
+        &mut self,
+        a: SparseColMatRef<'_, usize, f64>,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<LinearSolveInfo> {
+        self.last_pcg = a.nrows() >= self.pcg_from;
+        if self.last_pcg {
+            self.pcg.solve(a, b, x)
+        } else {
+            self.cholesky.solve(a, b, x)
+        }
     }
 }

@@ -13,13 +13,18 @@
 //! 4. otherwise runs the [`LineSearch`] and moves to z + αd. The energy
 //!    strictly decreases in every accepted iteration (Armijo).
 //!
-//! When the line search fails although the predicted decrease is tiny
-//! (½λ² ≤ √ε |e|), the failure is attributed to round-off in e and the full
-//! step is taken if it halves ‖∇e‖ (flagged as `residual_step` in the
-//! report). When the predicted decrease ½λ² is below the rounding error of e
-//! (½λ² ≤ 64 ε |e|), no line search can measure progress any more: the
-//! iterate is as converged as floating point allows, and the solve reports
-//! convergence (after trying that last step).
+//! Round-off: energy differences drown in the rounding error of e long
+//! before the gradient does (ψ(F) near rest sums cancelling terms, I₁ − 3).
+//! So when the predicted decrease ½λ² is below the rounding error of e
+//! (½λ² ≤ 64 ε |e|), no line search is run, and when the line search fails
+//! although ½λ² is tiny (≤ √ε |e|), its failure is attributed to round-off:
+//! in both cases the full step is taken if it reduces ‖∇e‖ (flagged as
+//! `residual_step` in the report), and Newton goes on towards the
+//! tolerance. When the full step no longer reduces ‖∇e‖ either, the iterate
+//! is as converged as floating point allows: the solve ends with
+//! [`Termination::RoundOff`] and the criterion's value reached in
+//! [`NewtonReport::residual`], never with `Converged` for a tolerance it did
+//! not reach.
 //!
 //! Failures are reported, not raised: the iteration limit, a failed line
 //! search or a failed linear solve end with `converged = false` and z at the
@@ -28,14 +33,14 @@
 
 use crate::error::{Error, Result};
 use crate::line_search::LineSearch;
-use crate::linear_solver::{Cholesky, LinearSolveInfo, LinearSolver};
+use crate::linear_solver::{Auto, LinearSolveInfo, LinearSolver};
 use crate::projection::Projection;
 use crate::report::{NewtonIteration, NewtonReport, Termination};
 use faer::sparse::SparseColMatRef;
 use std::time::Instant;
 
-/// Relative rounding level of e below which the predicted decrease counts
-/// as convergence: ½λ² ≤ 64 ε |e|.
+/// Relative rounding level of e below which no line search is run (the
+/// predicted decrease cannot be measured): ½λ² ≤ 64 ε |e|.
 const ROUNDOFF: f64 = 64.0 * f64::EPSILON;
 
 /// What Newton's method minimizes: a C² function of z ∈ ℝᵐ with a sparse
@@ -130,9 +135,10 @@ impl Default for Newton {
 }
 
 impl Newton {
-    /// Newton with the sparse [`Cholesky`] solver.
+    /// Newton with the default linear solver, [`Auto`] (sparse Cholesky
+    /// for small systems, inexact-Newton PCG for large ones).
     pub fn new(settings: NewtonSettings) -> Self {
-        Self::with_solver(settings, Box::new(Cholesky::new()))
+        Self::with_solver(settings, Box::new(Auto::new()))
     }
 
     /// Newton with any linear solver (e.g. [`crate::linear_solver::Pcg`]).
@@ -180,8 +186,10 @@ impl Newton {
             )));
         }
         let initial_energy = energy;
+        self.solver.begin_sequence();
         let mut iterations = Vec::with_capacity(s.max_iterations);
         let mut termination = Termination::MaxIterations;
+        let mut residual = f64::NAN;
         for _ in 0..s.max_iterations {
             let t0 = Instant::now();
             let h = objective.gradient_hessian(z, &mut self.g, s.projection)?;
@@ -223,13 +231,16 @@ impl Newton {
             }
             let step_norm = self.d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let decrement = -slope;
-            let converged = match s.convergence {
-                Convergence::StepNorm => step_norm / scale <= s.tolerance,
-                Convergence::Decrement => 0.5 * decrement <= s.tolerance,
-            } || gradient_norm == 0.0
-                || 0.5 * decrement <= ROUNDOFF * energy.abs();
+            residual = match s.convergence {
+                Convergence::StepNorm => step_norm / scale,
+                Convergence::Decrement => 0.5 * decrement,
+            };
+            let converged = residual <= s.tolerance || gradient_norm == 0.0;
+            // Below the rounding error of e no line search can measure
+            // progress: go straight to the round-off fallback below.
+            let at_roundoff = 0.5 * decrement <= ROUNDOFF * energy.abs();
             let (d, trial) = (&self.d, &mut self.trial);
-            let result = if gradient_norm == 0.0 {
+            let result = if gradient_norm == 0.0 || (at_roundoff && !converged) {
                 crate::line_search::LineSearchResult {
                     alpha: None,
                     value: energy,
@@ -269,10 +280,10 @@ impl Newton {
             if result.alpha.is_none() {
                 // Round-off fallback: once the predicted decrease ½λ² is
                 // tiny relative to e (≤ √ε |e|), energy differences drown in
-                // the rounding error of e's cancelling sums (ψ(F) near rest:
-                // I₁ − 3), while gradients stay accurate. Take the full step
-                // if it halves the gradient norm.
-                if 0.5 * decrement <= f64::EPSILON.sqrt() * energy.abs() {
+                // the rounding error of e, while gradients stay accurate.
+                // Take the full step if it reduces the gradient norm.
+                let tiny = 0.5 * decrement <= f64::EPSILON.sqrt() * energy.abs();
+                if tiny {
                     for ((t, zi), di) in self.trial.iter_mut().zip(z.iter()).zip(&self.d) {
                         *t = zi + di;
                     }
@@ -280,7 +291,7 @@ impl Newton {
                     if e1.is_finite() {
                         objective.gradient(&self.trial, &mut self.rhs);
                         let g1 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-                        if g1 <= 0.5 * gradient_norm {
+                        if g1 < gradient_norm {
                             let last = iterations.last_mut().expect("pushed above");
                             last.alpha = 1.0;
                             last.residual_step = true;
@@ -290,13 +301,18 @@ impl Newton {
                         }
                     }
                 }
-                termination = Termination::LineSearchFailed;
+                termination = if tiny {
+                    Termination::RoundOff
+                } else {
+                    Termination::LineSearchFailed
+                };
                 break;
             }
         }
         Ok(NewtonReport {
             converged: termination == Termination::Converged,
             termination,
+            residual,
             iterations,
             initial_energy,
             final_energy: energy,

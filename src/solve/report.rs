@@ -15,6 +15,11 @@ pub enum Termination {
     LineSearchFailed,
     /// The linear solver failed (even after its fallback).
     LinearSolverFailed,
+    /// Stalled at round-off before the tolerance was reached: the energy
+    /// could no longer measure a decrease and the full Newton step no
+    /// longer reduced ‖∇e‖. [`NewtonReport::residual`] is the criterion's
+    /// value reached (above the tolerance).
+    RoundOff,
 }
 
 /// One Newton iteration at iterate x_k.
@@ -52,6 +57,11 @@ pub struct NewtonReport {
     pub converged: bool,
     /// Why the iteration stopped.
     pub termination: Termination,
+    /// The convergence criterion's value at the last Newton direction
+    /// computed: ‖d‖∞ / s ([`crate::newton::Convergence::StepNorm`]) or ½λ²
+    /// ([`crate::newton::Convergence::Decrement`]); ≤ the tolerance when
+    /// converged (NaN if no direction was computed).
+    pub residual: f64,
     /// One entry per iteration, in order.
     pub iterations: Vec<NewtonIteration>,
     /// e at the starting point.
@@ -93,8 +103,9 @@ impl fmt::Display for NewtonReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "Newton {:?} after {} iterations ({} backtracks), e: {:.6e} -> {:.6e}, {:.3?} (assembly {:.3?}, linear {:.3?})",
+            "Newton {:?} (residual {:.3e}) after {} iterations ({} backtracks), e: {:.6e} -> {:.6e}, {:.3?} (assembly {:.3?}, linear {:.3?})",
             self.termination,
+            self.residual,
             self.num_iterations(),
             self.backtracks(),
             self.initial_energy,
