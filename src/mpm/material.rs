@@ -15,7 +15,7 @@
 //! scatter take a few hundred. The benches measure the whole step.
 
 use super::plasticity::{Elastic, Plasticity};
-use crate::density::EnergyDensity;
+use crate::density::{EnergyDensity, EnergyDensityExt};
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 

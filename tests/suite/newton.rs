@@ -358,7 +358,7 @@ fn reference_chain() -> System {
 fn tight_tolerance_matches_a_60_digit_reference_trajectory() {
     // Reference: tests/data/spring_chain_reference.py (mpmath, 60 digits,
     // its own hand-derived forces and Jacobian), 25 steps of h = 1/50.
-    let reference: Vec<Vec<f64>> = include_str!("data/spring_chain_reference.txt")
+    let reference: Vec<Vec<f64>> = include_str!("../data/spring_chain_reference.txt")
         .lines()
         .map(|l| {
             l.split_whitespace()
