@@ -2,8 +2,8 @@
 //! parallel code path splits (≥ 20k tets): implicit Euler with each linear
 //! solver, and the quasi-static solve.
 //!
-//! Slow in a debug build: `cargo test --release --test determinism --
-//! --ignored` (run by .ci/run).
+//! Ignored by default (minutes): `.ci/run` runs it in the test profile with
+//! `cargo test --test determinism -- --ignored` (`--release` is faster locally).
 
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
