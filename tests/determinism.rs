@@ -15,6 +15,9 @@ use ergon::prelude::*;
 use ergon::quasi_static::QuasiStatic;
 use ergon::System;
 
+/// A named constructor of a boxed linear solver.
+type MakeSolver = fn() -> Box<dyn LinearSolver>;
+
 /// 15³ cubes × 6 = 20 250 Neo-Hookean tets, clamped at x = 0, under gravity.
 fn cube() -> System {
     let mesh = tet_box([15; 3], Vector3::new(1.0, 1.0, 1.0));
@@ -76,7 +79,7 @@ fn assert_identical(name: &str, run: impl Fn(usize) -> Vec<u64>) {
 #[test]
 #[ignore = "release test (20k tets): cargo test --release --test determinism -- --ignored"]
 fn implicit_euler_is_bit_identical_for_1_2_3_threads_with_every_solver() {
-    let solvers: [(&str, fn() -> Box<dyn LinearSolver>); 5] = [
+    let solvers: [(&str, MakeSolver); 5] = [
         ("cholesky", || Box::new(Cholesky::new())),
         ("cholesky split for 2 threads", || {
             let mut c = Cholesky::new();
@@ -95,7 +98,7 @@ fn implicit_euler_is_bit_identical_for_1_2_3_threads_with_every_solver() {
 #[test]
 #[ignore = "release test (20k tets): cargo test --release --test determinism -- --ignored"]
 fn quasi_static_is_bit_identical_for_1_2_3_threads() {
-    let solvers: [(&str, fn() -> Box<dyn LinearSolver>); 2] = [
+    let solvers: [(&str, MakeSolver); 2] = [
         ("cholesky", || Box::new(Cholesky::new())),
         ("pcg", || Box::new(Pcg::inexact_newton())),
     ];

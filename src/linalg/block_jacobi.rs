@@ -109,6 +109,7 @@ fn apply_block(inv: &[f64; 9], r: &[f64], z: &mut [f64]) {
 /// The inverse of the leading `size`×`size` block of the symmetric `m`
 /// by Cholesky, or the point-Jacobi inverse 1/|mᵢᵢ| (1 for a zero or
 /// non-finite diagonal) when that block is not positive definite.
+#[allow(clippy::needless_range_loop)] // the textbook triangular loops
 fn invert_spd(m: &[[f64; 3]; 3], size: usize) -> [f64; 9] {
     // Cholesky m = L Lᵀ.
     let mut l = [[0.0f64; 3]; 3];
@@ -175,6 +176,7 @@ mod tests {
     use faer::sparse::{SparseColMat, Triplet};
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn blocks_are_inverted_and_indefinite_ones_fall_back_to_jacobi() {
         // Two SPD 3×3 blocks coupled off-diagonally, an indefinite 1×1 tail.
         let b = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]];
