@@ -4,7 +4,7 @@
 //! A particle carries position, velocity, the affine matrix C, the
 //! deformation gradient F, mass, rest volume, a plastic state and a
 //! material index; the only thing MPM asks of a material is P(F) =
-//! ∂ψ/∂F ([`EnergyDensity::first_piola`](crate::EnergyDensity::first_piola)),
+//! ∂ψ/∂F ([`EnergyDensityExt::first_piola`](crate::density::EnergyDensityExt::first_piola)),
 //! turned into the Kirchhoff stress τ = P Fᵀ. So every energy density —
 //! built-in, hand-coded, or ψ-only through AD — drives MPM with no extra
 //! code, and several share one grid.
