@@ -281,7 +281,9 @@ impl Newton {
                 // Round-off fallback: once the predicted decrease ½λ² is
                 // tiny relative to e (≤ √ε |e|), energy differences drown in
                 // the rounding error of e, while gradients stay accurate.
-                // Take the full step if it reduces the gradient norm.
+                // Take the full step if it reduces the gradient norm, both
+                // measured on one path, so that the sequence of residual
+                // steps strictly decreases one function and must end.
                 let tiny = 0.5 * decrement <= f64::EPSILON.sqrt() * energy.abs();
                 if tiny {
                     for ((t, zi), di) in self.trial.iter_mut().zip(z.iter()).zip(&self.d) {
@@ -289,9 +291,14 @@ impl Newton {
                     }
                     let e1 = objective.value(&self.trial);
                     if e1.is_finite() {
+                        // Both norms from `gradient`: the assembled one may
+                        // differ from it in the last bits, and at round-off
+                        // that difference alone could pass for progress.
                         objective.gradient(&self.trial, &mut self.rhs);
                         let g1 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-                        if g1 < gradient_norm {
+                        objective.gradient(z, &mut self.rhs);
+                        let g0 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+                        if g1 < g0 {
                             let last = iterations.last_mut().expect("pushed above");
                             last.alpha = 1.0;
                             last.residual_step = true;

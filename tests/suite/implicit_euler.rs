@@ -191,17 +191,24 @@ fn large_steps_on_a_stiff_block_stay_valid_and_decrease_the_energy() {
             assert!(sys.positions().iter().all(|v| v.is_finite()));
             assert!(sys.velocities().iter().all(|v| v.is_finite()));
             assert!(min_jacobian(&sys) > 0.0, "h = {h}, step {step}: inverted");
-            // The incremental potential decreases in every accepted
-            // iteration.
-            let mut e: Vec<f64> = newton
-                .iterations
-                .iter()
-                .filter(|i| i.alpha > 0.0)
-                .map(|i| i.energy)
-                .collect();
-            e.push(newton.final_energy);
-            for w in e.windows(2) {
-                assert!(w[1] < w[0], "h = {h}, step {step}: {newton}");
+            // The incremental potential decreases in every line-search
+            // step (Armijo); a residual step, taken only where ½λ² ≤ √ε|e|
+            // drowns in the rounding of e, moves e by no more than that.
+            let mut after = newton.iterations.iter().skip(1).map(|i| i.energy);
+            for it in &newton.iterations {
+                let next = after.next().unwrap_or(newton.final_energy);
+                if it.alpha == 0.0 {
+                    continue;
+                }
+                if it.residual_step {
+                    let bound = f64::EPSILON.sqrt() * it.energy.abs();
+                    assert!(
+                        (next - it.energy).abs() <= bound,
+                        "h = {h}, step {step}: {newton}"
+                    );
+                } else {
+                    assert!(next < it.energy, "h = {h}, step {step}: {newton}");
+                }
             }
             assert!(newton.iterations.iter().all(|i| i.energy.is_finite()));
         }
