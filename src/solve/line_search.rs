@@ -2,7 +2,9 @@
 
 /// Backtracking line search on φ(α) = e(x + α d).
 ///
-/// Starting from α₀ = min(1, `max_step` / ‖d‖∞), α is multiplied by
+/// Starting from α₀ = min(1, ᾱ, `max_step` / ‖d‖∞), where ᾱ is the caller's
+/// bound on the step fraction (Newton passes [`Objective::max_step`], e.g.
+/// a continuous-collision bound), α is multiplied by
 /// `shrink` until φ(α) is finite and satisfies the Armijo condition
 ///
 /// φ(α) ≤ φ(0) + c α ∇eᵀd,  c = `armijo`,
@@ -10,8 +12,13 @@
 /// (and strictly decreases φ, which matters at round-off), or
 /// `max_backtracks` is exhausted. A non-finite φ (inverted element with a
 /// ln J model, penetrated barrier, NaN from the state) is treated as "too
-/// far". Capping the step (`max_step`) keeps a Newton step from jumping
-/// across a barrier or an inversion in one go.
+/// far"; so is a trial point the caller rejects (Newton returns +∞ for a
+/// step that fails [`Objective::is_step_valid`]). Capping the step
+/// (`max_step`, ᾱ) keeps a Newton step from jumping across a barrier or an
+/// inversion in one go.
+///
+/// [`Objective::max_step`]: crate::newton::Objective::max_step
+/// [`Objective::is_step_valid`]: crate::newton::Objective::is_step_valid
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineSearch {
     /// Sufficient-decrease constant c ∈ (0, 1) (default 10⁻⁴).
@@ -48,13 +55,16 @@ pub struct LineSearchResult {
 
 impl LineSearch {
     /// Searches along a direction with slope `slope` = ∇eᵀd < 0 and
-    /// ‖d‖∞ = `step_norm`, from φ(0) = `value`; `phi(α)` evaluates the
-    /// objective at x + α d (and may stash that point for the caller).
+    /// ‖d‖∞ = `step_norm`, from φ(0) = `value`, with no α above
+    /// `alpha_max` (a NaN or non-positive bound admits no step); `phi(α)`
+    /// evaluates the objective at x + α d (and may stash that point for the
+    /// caller), +∞ for a point it rejects.
     pub fn search(
         &self,
         value: f64,
         slope: f64,
         step_norm: f64,
+        alpha_max: f64,
         mut phi: impl FnMut(f64) -> f64,
     ) -> LineSearchResult {
         let mut alpha = if step_norm > self.max_step {
@@ -62,6 +72,14 @@ impl LineSearch {
         } else {
             1.0
         };
+        if alpha_max.is_nan() || alpha_max <= 0.0 {
+            return LineSearchResult {
+                alpha: None,
+                value: f64::NAN,
+                backtracks: 0,
+            };
+        }
+        alpha = alpha.min(alpha_max);
         let mut last = f64::NAN;
         for backtracks in 0..=self.max_backtracks {
             let trial = phi(alpha);

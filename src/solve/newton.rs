@@ -11,7 +11,10 @@
 //!    λ²/2 = −gᵀd/2 ≤ tol (an energy). The final step is still taken when
 //!    the line search accepts it;
 //! 4. otherwise runs the [`LineSearch`] and moves to z + αd. The energy
-//!    strictly decreases in every accepted iteration (Armijo).
+//!    strictly decreases in every accepted iteration (Armijo). The search
+//!    starts from min(1, [`Objective::max_step`]) and backtracks from trial
+//!    points that fail [`Objective::is_step_valid`] without evaluating them,
+//!    so a step-limiting term (a CCD bound for contact) needs no change here.
 //!
 //! Round-off: energy differences drown in the rounding error of e long
 //! before the gradient does (ψ(F) near rest sums cancelling terms, I₁ − 3).
@@ -67,6 +70,26 @@ pub trait Objective {
     /// Scale s of the step-norm criterion ‖d‖∞ / s ≤ tol (default 1).
     fn step_scale(&self) -> f64 {
         1.0
+    }
+
+    /// The largest admissible step fraction ᾱ along the Newton direction `d`
+    /// from the accepted iterate `z`: the line search tries no α > ᾱ
+    /// (PolyFEM's `max_step_size`). A continuous-collision term returns its
+    /// time of impact here (it may build its candidate set first, hence
+    /// `&mut`); ᾱ ≥ 1 means no cap, ᾱ ≤ 0 or NaN admits no step. Default 1.
+    fn max_step(&mut self, z: &[f64], d: &[f64]) -> f64 {
+        let _ = (z, d);
+        1.0
+    }
+
+    /// Whether the move from the accepted iterate `z_old` to the trial
+    /// point `z_new` is admissible (PolyFEM's `is_step_valid`, e.g. no
+    /// intersection along the segment). Newton does not evaluate the
+    /// objective at a rejected point: the line search backtracks. Default
+    /// `true`.
+    fn is_step_valid(&mut self, z_old: &[f64], z_new: &[f64]) -> bool {
+        let _ = (z_old, z_new);
+        true
     }
 }
 
@@ -239,6 +262,17 @@ impl Newton {
             // Below the rounding error of e no line search can measure
             // progress: go straight to the round-off fallback below.
             let at_roundoff = 0.5 * decrement <= ROUNDOFF * energy.abs();
+            let alpha_max = if gradient_norm == 0.0 {
+                0.0
+            } else {
+                // NaN admits no step (f64::min would turn it into 1).
+                let bound = objective.max_step(z, &self.d);
+                if bound.is_nan() {
+                    0.0
+                } else {
+                    bound.min(1.0)
+                }
+            };
             let (d, trial) = (&self.d, &mut self.trial);
             let result = if gradient_norm == 0.0 || (at_roundoff && !converged) {
                 crate::line_search::LineSearchResult {
@@ -247,12 +281,17 @@ impl Newton {
                     backtracks: 0,
                 }
             } else {
-                s.line_search.search(energy, slope, step_norm, |alpha| {
-                    for ((t, zi), di) in trial.iter_mut().zip(z.iter()).zip(d) {
-                        *t = zi + alpha * di;
-                    }
-                    objective.value(trial)
-                })
+                s.line_search
+                    .search(energy, slope, step_norm, alpha_max, |alpha| {
+                        for ((t, zi), di) in trial.iter_mut().zip(z.iter()).zip(d) {
+                            *t = zi + alpha * di;
+                        }
+                        if objective.is_step_valid(z, trial) {
+                            objective.value(trial)
+                        } else {
+                            f64::INFINITY
+                        }
+                    })
             };
             let mut it = NewtonIteration {
                 energy,
@@ -283,11 +322,16 @@ impl Newton {
                 // the rounding error of e, while gradients stay accurate.
                 // Take the full step if it reduces the gradient norm.
                 let tiny = 0.5 * decrement <= f64::EPSILON.sqrt() * energy.abs();
-                if tiny {
+                // (Only when the full step is admissible: ᾱ = 1 and valid.)
+                if tiny && alpha_max >= 1.0 {
                     for ((t, zi), di) in self.trial.iter_mut().zip(z.iter()).zip(&self.d) {
                         *t = zi + di;
                     }
-                    let e1 = objective.value(&self.trial);
+                    let e1 = if objective.is_step_valid(z, &self.trial) {
+                        objective.value(&self.trial)
+                    } else {
+                        f64::NAN
+                    };
                     if e1.is_finite() {
                         objective.gradient(&self.trial, &mut self.rhs);
                         let g1 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -318,5 +362,167 @@ impl Newton {
             final_energy: energy,
             time: start.elapsed(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    /// e(z) = Σ (z_i − c_i)⁴/4 + (z_i − c_i)²/2 with a step hook that caps
+    /// α at `cap` and a validity rule ‖z_new − z_old‖∞ ≤ `radius`; records
+    /// every point the objective is evaluated at, relative to the iterate.
+    struct Capped {
+        c: Vec<f64>,
+        cap: f64,
+        radius: f64,
+        hessian: SparseColMat<usize, f64>,
+        /// (iterate, d) of the current line search.
+        current: Option<(Vec<f64>, Vec<f64>)>,
+        /// Largest ‖z − z_old‖∞ − cap ‖d‖∞ at a value() call, in units of
+        /// the rounding of z (≤ 1: never beyond the cap).
+        worst_fraction: f64,
+        /// Largest ‖z − z_old‖∞ at which value() was called.
+        worst_move: f64,
+        max_step_calls: usize,
+        rejected: usize,
+    }
+
+    impl Capped {
+        fn new(c: Vec<f64>, cap: f64, radius: f64) -> Self {
+            let n = c.len();
+            let t: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
+            Self {
+                c,
+                cap,
+                radius,
+                hessian: SparseColMat::try_new_from_triplets(n, n, &t).unwrap(),
+                current: None,
+                worst_fraction: f64::NEG_INFINITY,
+                worst_move: 0.0,
+                max_step_calls: 0,
+                rejected: 0,
+            }
+        }
+    }
+
+    impl Objective for Capped {
+        fn dimension(&self) -> usize {
+            self.c.len()
+        }
+        fn value(&mut self, z: &[f64]) -> f64 {
+            if let Some((z0, d)) = &self.current {
+                // z = z0 + α d with α ≤ cap: ‖z − z0‖∞ ≤ cap ‖d‖∞ up to the
+                // rounding of z0 + α d.
+                let inf = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
+                let mv = inf(&mut z.iter().zip(z0).map(|(a, b)| a - b));
+                let dn = inf(&mut d.iter().copied());
+                let zn = inf(&mut z0.iter().copied());
+                let excess = (mv - self.cap.min(1.0) * dn) / (4.0 * f64::EPSILON * zn.max(1.0));
+                self.worst_fraction = self.worst_fraction.max(excess);
+                self.worst_move = self.worst_move.max(mv);
+            }
+            z.iter()
+                .zip(&self.c)
+                .map(|(z, c)| {
+                    let r = z - c;
+                    0.25 * r.powi(4) + 0.5 * r * r
+                })
+                .sum()
+        }
+        fn gradient(&mut self, z: &[f64], g: &mut [f64]) {
+            for ((g, z), c) in g.iter_mut().zip(z).zip(&self.c) {
+                let r = z - c;
+                *g = r * r * r + r;
+            }
+        }
+        fn gradient_hessian(
+            &mut self,
+            z: &[f64],
+            g: &mut [f64],
+            _projection: Projection,
+        ) -> Result<SparseColMatRef<'_, usize, f64>> {
+            self.gradient(z, g);
+            for ((h, z), c) in self.hessian.val_mut().iter_mut().zip(z).zip(&self.c) {
+                *h = 3.0 * (z - c) * (z - c) + 1.0;
+            }
+            Ok(self.hessian.as_ref())
+        }
+        fn max_step(&mut self, z: &[f64], d: &[f64]) -> f64 {
+            self.max_step_calls += 1;
+            self.current = Some((z.to_vec(), d.to_vec()));
+            self.cap
+        }
+        fn is_step_valid(&mut self, z_old: &[f64], z_new: &[f64]) -> bool {
+            let mv = z_new
+                .iter()
+                .zip(z_old)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let ok = mv <= self.radius;
+            self.rejected += usize::from(!ok);
+            ok
+        }
+    }
+
+    fn solve(objective: &mut Capped) -> (NewtonReport, Vec<f64>) {
+        let mut newton = Newton::new(NewtonSettings {
+            tolerance: 1e-10,
+            max_iterations: 200,
+            ..Default::default()
+        });
+        let mut z = vec![0.0; objective.dimension()];
+        let report = newton.minimize(objective, &mut z).unwrap();
+        (report, z)
+    }
+
+    #[test]
+    fn max_step_caps_every_trial_point_and_newton_still_converges() {
+        let c = vec![3.0, -2.0, 1.0];
+        let mut free = Capped::new(c.clone(), f64::INFINITY, f64::INFINITY);
+        let (free_report, _) = solve(&mut free);
+        assert!(free_report.converged, "{free_report}");
+        let mut capped = Capped::new(c.clone(), 0.25, f64::INFINITY);
+        let (report, z) = solve(&mut capped);
+        assert!(report.converged, "{report}");
+        for (z, c) in z.iter().zip(&c) {
+            assert!((z - c).abs() < 1e-8, "{z} vs {c}");
+        }
+        // Never evaluated beyond α = cap, and the cap was actually binding.
+        assert!(capped.worst_fraction <= 1.0, "{}", capped.worst_fraction);
+        assert!(report.iterations.iter().all(|it| it.alpha <= 0.25));
+        assert!(
+            report
+                .iterations
+                .iter()
+                .filter(|it| it.alpha == 0.25)
+                .count()
+                > 10
+        );
+        assert!(report.iterations.len() > free_report.iterations.len());
+        assert!(capped.max_step_calls >= report.iterations.len() - 1);
+    }
+
+    #[test]
+    fn invalid_steps_are_never_evaluated() {
+        let c = vec![3.0, -2.0, 1.0];
+        let mut obj = Capped::new(c.clone(), 1.0, 0.4);
+        let (report, z) = solve(&mut obj);
+        assert!(report.converged, "{report}");
+        for (z, c) in z.iter().zip(&c) {
+            assert!((z - c).abs() < 1e-8, "{z} vs {c}");
+        }
+        assert!(obj.rejected > 0);
+        assert!(obj.worst_move <= 0.4, "{}", obj.worst_move);
+        assert!(report.iterations.iter().any(|it| it.backtracks > 0));
+    }
+
+    #[test]
+    fn a_zero_step_bound_admits_no_step() {
+        let mut obj = Capped::new(vec![1.0], 0.0, f64::INFINITY);
+        let (report, z) = solve(&mut obj);
+        assert!(!report.converged);
+        assert_eq!(report.termination, Termination::LineSearchFailed);
+        assert_eq!(z, vec![0.0]);
     }
 }
