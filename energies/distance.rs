@@ -87,6 +87,27 @@ impl Distance {
         Ok(self)
     }
 
+    /// The same energy with rest length `length` (replaces ‖ē‖ from the
+    /// rest configuration): pre-stretched or slack edges.
+    ///
+    /// Errors: [`Error::InvalidParameter`] unless `length` is finite and > 0.
+    ///
+    /// ```
+    /// use ergon::prelude::*;
+    /// use ergon::energies::Distance;
+    ///
+    /// let rest = [Vector3::zeros(), Vector3::new(2.0, 0.0, 0.0)];
+    /// let d = Distance::new(&rest)?.with_rest_length(1.0)?;
+    /// // Pulled to twice its rest length: E = k (1 − 2)² · 1 = 1.
+    /// assert!((d.energy(&rest) - 1.0).abs() < 1e-12);
+    /// assert!(Distance::new(&rest)?.with_rest_length(0.0).is_err());
+    /// # Ok::<(), ergon::Error>(())
+    /// ```
+    pub fn with_rest_length(mut self, length: f64) -> Result<Self> {
+        self.rest_length = positive_parameter("rest_length", length)?;
+        Ok(self)
+    }
+
     /// The stiffness k.
     pub fn stiffness(&self) -> f64 {
         self.stiffness

@@ -43,8 +43,7 @@ fn main() -> Result<()> {
     for h in [0.25 * bound, 1.5 * bound] {
         let (mut explicit, mut implicit) = (particle(m, k)?, particle(m, k)?);
         let mut fe = RungeKutta::forward_euler().with_dynamics(Dynamics::Overdamped);
-        let mut be = ImplicitEuler::default();
-        be.dynamics = Dynamics::Overdamped;
+        let mut be = ImplicitEuler::default().with_dynamics(Dynamics::Overdamped);
         println!("\nh = {h:.3} (h k/m = {:.2})", h * k / m);
         println!(
             "{:>4} {:>14} {:>14} {:>14} {:>14}",

@@ -58,12 +58,32 @@ pub enum Error {
         /// Its mass.
         mass: f64,
     },
-    /// A derivative check ([`crate::check`]) did not pass; the printed report.
+    /// More than 2³² entries of some kind (`what`) in one assembly: the
+    /// gather maps index them with 32 bits.
+    #[error("{count} {what} exceed the 32-bit index range of the assembly (at most {max})", max = u32::MAX)]
+    IndexOverflow {
+        /// What overflowed (`"gradient entries"`, `"Hessian block entries"`, ...).
+        what: &'static str,
+        /// How many there are.
+        count: usize,
+    },
+    /// An evaluator ([`crate::assembly::Assembly`]) used with a system that
+    /// changed structurally (vertices, terms or Dirichlet mask) after it was
+    /// built: build a new one (or use [`crate::assembly::Assembly::current`]).
+    #[error("stale evaluator: built for system revision {built_for}, the system is at revision {current}")]
+    StaleEvaluator {
+        /// The [`revision`](crate::System::revision) it was built for.
+        built_for: u64,
+        /// The system's revision now.
+        current: u64,
+    },
+    /// A derivative check ([`crate::check`]) did not pass: the full report
+    /// (its Display is the readable table).
     #[error("{0}")]
-    DerivativeCheck(String),
-    /// A linear solve failed (matrix not positive definite, singular, ...).
+    DerivativeCheck(Box<crate::check::Report>),
+    /// A linear solve failed, with the cause.
     #[error("linear solver failed: {0}")]
-    LinearSolver(String),
+    LinearSolver(#[from] LinearSolveFailure),
     /// A malformed input file (mesh formats), with the line number.
     #[error(transparent)]
     Parse(#[from] crate::mesh::ParseError),
@@ -89,6 +109,35 @@ pub enum Error {
     /// empty or repeated field name, ...).
     #[error("invalid input: {0}")]
     InvalidInput(String),
+}
+
+/// Why a linear solve failed ([`Error::LinearSolver`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum LinearSolveFailure {
+    /// The symbolic Cholesky analysis failed (faer's error).
+    #[error("symbolic Cholesky: {0:?}")]
+    Symbolic(faer::sparse::FaerError),
+    /// The workspace of the named solver could not be allocated.
+    #[error("out of memory for the {0} workspace")]
+    OutOfMemory(&'static str),
+    /// A column of the matrix has no stored diagonal entry.
+    #[error("column {column} has no diagonal entry")]
+    MissingDiagonal {
+        /// The column.
+        column: usize,
+    },
+    /// The matrix is not positive definite, even after shifting its
+    /// diagonal by up to `shift`.
+    #[error("matrix not positive definite even with diagonal shift {shift:.3e}")]
+    NotPositiveDefinite {
+        /// The largest diagonal shift tried.
+        shift: f64,
+    },
+    /// The named result (`"Cholesky solution"`, `"CG iterate"`) is not
+    /// finite.
+    #[error("non-finite {0}")]
+    NonFinite(&'static str),
 }
 
 impl Error {

@@ -151,8 +151,42 @@ pub mod prelude {
     pub use crate::scalar::Real;
     pub use crate::stencil::{Stencil, StencilExt};
     pub use crate::tet4::Tet4;
-    pub use crate::tri3::Tri3;
     pub use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
+}
+
+/// Setting up and running simulations.
+pub mod sim {
+    /// Everything needed to build a [`System`](crate::System) and step it:
+    /// `use ergon::sim::prelude::*;` (the energy [prelude](crate::prelude),
+    /// the system, mesh generators, the integrators and the [`Integrator`]
+    /// trait whose `step` they share).
+    ///
+    /// ```
+    /// use ergon::sim::prelude::*;
+    /// use ergon::energies::NeoHookean;
+    ///
+    /// let mut sys = System::new();
+    /// let mesh = tet_box([2, 1, 1], Vector3::new(2.0, 1.0, 1.0));
+    /// sys.add_tet_mesh("beam", &mesh, NeoHookean::new(Lame::from_young_poisson(1e5, 0.3)?), 100.0)?;
+    /// sys.fix_vertex(0)?;
+    /// sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    /// let mut euler = ImplicitEuler::default();
+    /// assert!(euler.step(&mut sys, 0.01)?.converged);
+    /// # Ok::<(), ergon::Error>(())
+    /// ```
+    pub mod prelude {
+        pub use crate::explicit::{RungeKutta, SymplecticEuler};
+        pub use crate::implicit_euler::ImplicitEuler;
+        pub use crate::integrator::{Dynamics, Integrator};
+        pub use crate::linearized_implicit_euler::LinearizedImplicitEuler;
+        pub use crate::mesh::{tet_box, TetMesh};
+        pub use crate::newton::{Newton, NewtonSettings};
+        pub use crate::prelude::*;
+        pub use crate::quasi_static::QuasiStatic;
+        pub use crate::report::StepReport;
+        pub use crate::system::System;
+        pub use crate::xpbd::Xpbd;
+    }
 }
 
 /// The README's Rust examples, compiled and run as doctests.

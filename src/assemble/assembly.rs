@@ -80,6 +80,7 @@ impl Gather {
 }
 
 /// The Hessian part of an [`Assembly`], built on first use.
+#[derive(Clone)]
 struct HessianAssembly {
     /// Start of each term's blocks in `blocks` (len terms + 1).
     offsets: Vec<usize>,
@@ -111,6 +112,7 @@ struct HessianAssembly {
 /// assert_eq!(h.nrows(), sys.num_dofs() - 3);   // vertex 0 eliminated
 /// # Ok::<(), ergon::Error>(())
 /// ```
+#[derive(Clone)]
 pub struct Assembly {
     revision: u64,
     num_dofs: usize,
@@ -144,7 +146,7 @@ impl std::fmt::Debug for Assembly {
 impl Assembly {
     /// Collects the element DOFs of `system`'s terms and builds the gradient
     /// gather map (the Hessian pattern is built on first use). Errors with
-    /// [`Error::SizeMismatch`] when there are more than 2³² block entries.
+    /// [`Error::IndexOverflow`] when there are more than 2³² block entries.
     pub fn new(system: &System) -> Result<Self> {
         let num_dofs = system.num_dofs();
         let mut offsets = vec![0usize];
@@ -203,10 +205,9 @@ impl Assembly {
         if self.is_current(system) {
             Ok(())
         } else {
-            Err(Error::SizeMismatch {
-                context: "assembly built for an older revision of the system".into(),
-                expected: self.revision as usize,
-                got: system.revision() as usize,
+            Err(Error::StaleEvaluator {
+                built_for: self.revision,
+                current: system.revision(),
             })
         }
     }
@@ -451,13 +452,9 @@ impl Assembly {
     }
 }
 
-fn check_u32(n: usize, what: &str) -> Result<()> {
+fn check_u32(n: usize, what: &'static str) -> Result<()> {
     if n > u32::MAX as usize {
-        return Err(Error::SizeMismatch {
-            context: format!("{what} exceed the 32-bit gather index range"),
-            expected: u32::MAX as usize,
-            got: n,
-        });
+        return Err(Error::IndexOverflow { what, count: n });
     }
     Ok(())
 }

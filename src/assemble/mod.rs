@@ -4,3 +4,4 @@
 pub mod assembly;
 pub mod system;
 pub mod term;
+mod tets;

@@ -65,21 +65,16 @@
 //! let mass: f64 = sys.masses().iter().sum();
 //! assert!((mass - 4000.0).abs() < 1e-9);  // density × volume
 //! let mut g = vec![0.0; sys.num_dofs()];
-//! sys.gradient(sys.positions(), &mut g);
+//! sys.gradient(sys.positions(), &mut g)?;
 //! assert!((g.iter().skip(2).step_by(3).sum::<f64>() - 9.81 * mass).abs() < 1e-6);
 //! # Ok::<(), ergon::Error>(())
 //! ```
 
-use crate::assembly::Assembly;
-use crate::density::EnergyDensity;
 use crate::error::{ensure_finite, Error, Result};
-use crate::mesh::TetMesh;
 use crate::stencil::Stencil;
 use crate::term::{Elements, Term};
-use crate::tet4::Tet4;
 use nalgebra::Vector3;
 use std::ops::Range;
-use std::sync::Mutex;
 
 /// Degrees of freedom, masses, energy terms, external forces and Dirichlet
 /// conditions of a simulation (see the [module docs](self)).
@@ -94,7 +89,6 @@ pub struct System {
     terms: Vec<Box<dyn Term>>,
     time: f64,
     revision: u64,
-    gradient_cache: Mutex<Option<Assembly>>,
 }
 
 impl Default for System {
@@ -136,16 +130,11 @@ impl System {
             terms: Vec::new(),
             time: 0.0,
             revision: 0,
-            gradient_cache: Mutex::new(None),
         }
     }
 
     fn touch(&mut self) {
         self.revision += 1;
-        *self
-            .gradient_cache
-            .get_mut()
-            .unwrap_or_else(|e| e.into_inner()) = None;
     }
 
     // ------------------------------------------------------------------
@@ -185,88 +174,8 @@ impl System {
         Ok(range)
     }
 
-    /// Adds linear tetrahedra with material `material` on existing vertices,
-    /// whose *current* positions are the rest shape, and lumps
-    /// `density` × V/4 mass onto each vertex of every tet of rest volume V.
-    /// Returns the index of the new term.
-    ///
-    /// Errors: [`Error::InvalidParameter`] for a non-finite or non-positive
-    /// density, [`Error::IndexOutOfRange`] / [`Error::Degenerate`] naming
-    /// the offending tet.
-    pub fn add_tets<M: EnergyDensity + Clone + 'static>(
-        &mut self,
-        name: impl Into<String>,
-        tets: &[[usize; 4]],
-        material: M,
-        density: f64,
-    ) -> Result<usize> {
-        let name = name.into();
-        if !density.is_finite() || density <= 0.0 {
-            return Err(Error::InvalidParameter {
-                name: "density",
-                value: density,
-                reason: "mass density must be finite and > 0",
-            });
-        }
-        let n = self.num_vertices();
-        let mut stencils = Vec::with_capacity(tets.len());
-        for (e, t) in tets.iter().enumerate() {
-            if let Some(&v) = t.iter().find(|&&v| v >= n) {
-                return Err(Error::IndexOutOfRange {
-                    index: v,
-                    len: n,
-                    context: format!("tet {e} of term `{name}`"),
-                });
-            }
-            let rest = t.map(|v| self.position(v));
-            let tet = Tet4::new(&rest, material.clone()).map_err(|err| match err {
-                Error::Degenerate(msg) => {
-                    Error::Degenerate(format!("tet {e} of term `{name}`: {msg}"))
-                }
-                other => other,
-            })?;
-            stencils.push(tet);
-        }
-        let term = Elements::new(name, tets.to_vec(), stencils)?;
-        let masses: Vec<(usize, f64)> = term
-            .indices()
-            .iter()
-            .zip(term.stencils())
-            .flat_map(|(t, s)| {
-                let m = density * s.rest_volume() / 4.0;
-                t.iter().map(move |&v| (v, m))
-            })
-            .collect();
-        let id = self.add_term(Box::new(term))?;
-        for (v, m) in masses {
-            self.masses[v] += m;
-        }
-        Ok(id)
-    }
-
-    /// Appends the vertices of `mesh` and adds its tets (see
-    /// [`add_tets`](Self::add_tets)); returns the new vertices' range.
-    pub fn add_tet_mesh<M: EnergyDensity + Clone + 'static>(
-        &mut self,
-        name: impl Into<String>,
-        mesh: &TetMesh,
-        material: M,
-        density: f64,
-    ) -> Result<Range<usize>> {
-        let range = self.add_vertices(&mesh.vertices)?;
-        let tets: Vec<[usize; 4]> = mesh
-            .tets
-            .iter()
-            .map(|t| t.map(|v| v + range.start))
-            .collect();
-        if let Err(err) = self.add_tets(name, &tets, material, density) {
-            self.truncate_vertices(range.start);
-            return Err(err);
-        }
-        Ok(range)
-    }
-
-    fn truncate_vertices(&mut self, n: usize) {
+    /// Drops the vertices from `n` on (undoing a failed mesh insertion).
+    pub(crate) fn truncate_vertices(&mut self, n: usize) {
         for v in [
             &mut self.positions,
             &mut self.velocities,
@@ -331,11 +240,37 @@ impl System {
         self.gravity = g;
     }
 
-    /// Sets the constant external force on vertex `v` (potential −f·xᵥ).
+    /// Sets the constant external force on vertex `v` (potential −f·xᵥ),
+    /// replacing any force set or added before; see
+    /// [`add_force`](Self::add_force) to accumulate loads.
     pub fn set_force(&mut self, v: usize, f: Vector3<f64>) -> Result<()> {
         self.check_vertex(v, "set_force")?;
         ensure_finite(f.iter(), || format!("force on vertex {v}: {f:?}"))?;
         self.forces[3 * v..3 * v + 3].copy_from_slice(f.as_slice());
+        Ok(())
+    }
+
+    /// Adds `f` to the constant external force on vertex `v` (several loads
+    /// on one vertex sum); [`set_force`](Self::set_force) replaces instead.
+    ///
+    /// ```
+    /// use ergon::{prelude::*, System};
+    ///
+    /// let mut sys = System::new();
+    /// sys.add_particles(&[Vector3::zeros()], 1.0)?;
+    /// sys.add_force(0, Vector3::new(1.0, 0.0, 0.0))?;
+    /// sys.add_force(0, Vector3::new(0.0, 2.0, 0.0))?;
+    /// assert_eq!(sys.forces(), &[1.0, 2.0, 0.0]);
+    /// sys.set_force(0, Vector3::new(0.0, 0.0, 3.0))?;
+    /// assert_eq!(sys.forces(), &[0.0, 0.0, 3.0]);
+    /// # Ok::<(), ergon::Error>(())
+    /// ```
+    pub fn add_force(&mut self, v: usize, f: Vector3<f64>) -> Result<()> {
+        self.check_vertex(v, "add_force")?;
+        ensure_finite(f.iter(), || format!("force on vertex {v}: {f:?}"))?;
+        for (fd, fi) in self.forces[3 * v..3 * v + 3].iter_mut().zip(f.iter()) {
+            *fd += fi;
+        }
         Ok(())
     }
 
@@ -543,18 +478,40 @@ impl System {
         self.energy(&self.positions)
     }
 
-    /// ∇W(x) into `g` (3n entries, fixed DOFs included; forces are −g),
-    /// evaluated in parallel and gathered in a fixed order. Uses an internal
-    /// cached [`Assembly`] (rebuilt when [`revision`](Self::revision)
-    /// changes); integrators that also need Hessians own their own.
-    pub fn gradient(&self, x: &[f64], g: &mut [f64]) {
-        let mut cache = self
-            .gradient_cache
-            .lock()
-            .unwrap_or_else(|e| e.into_inner());
-        Assembly::current(&mut cache, self)
-            .expect("terms were validated when added")
-            .gradient(self, x, g);
+    /// ∇W(x) into `g` (3n entries, fixed DOFs included; forces are −g).
+    ///
+    /// A convenience that allocates its element buffers on every call: the
+    /// result is bit-identical to [`Assembly::gradient`](crate::assembly::Assembly::gradient)
+    /// (each entry sums its element contributions in the same order), which
+    /// solvers that evaluate repeatedly own instead (with its parallel
+    /// gather and no allocation). Errors with [`Error::SizeMismatch`] when
+    /// `x` or `g` does not have 3n entries.
+    pub fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<()> {
+        for (what, len) in [("x", x.len()), ("g", g.len())] {
+            if len != self.num_dofs() {
+                return Err(Error::SizeMismatch {
+                    context: format!("System::gradient: {what}"),
+                    expected: self.num_dofs(),
+                    got: len,
+                });
+            }
+        }
+        g.fill(0.0);
+        let (mut dofs, mut blocks) = (Vec::new(), Vec::new());
+        for term in &self.terms {
+            let len = term.len() * term.block_size();
+            dofs.resize(len, 0);
+            blocks.resize(len, 0.0);
+            term.dofs(&mut dofs);
+            term.gradients(x, &mut blocks);
+            for (&d, &b) in dofs.iter().zip(&blocks) {
+                g[d] += b;
+            }
+        }
+        for (d, gd) in g.iter_mut().enumerate() {
+            *gd -= self.external_force(d);
+        }
+        Ok(())
     }
 
     /// Kinetic energy ½ Σ mᵥ ‖vᵥ‖².

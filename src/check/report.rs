@@ -218,12 +218,12 @@ impl Report {
 
     /// `Ok(self)` if every check passed; otherwise the input error for
     /// [`Status::InvalidInput`], else [`Error::DerivativeCheck`] carrying
-    /// the printed report.
+    /// the report.
     pub fn into_result(self) -> Result<Self> {
         match self.status {
             Status::Passed => Ok(self),
             Status::InvalidInput(e) => Err(e),
-            _ => Err(Error::DerivativeCheck(self.to_string())),
+            _ => Err(Error::DerivativeCheck(Box::new(self))),
         }
     }
 }

@@ -12,6 +12,11 @@ use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
 /// the 2×2 deformation gradient (plane strain, unit thickness):
 /// W(x) = A ψ(F), F = Ds Dm⁻¹, Ds = [x₁ − x₀, x₂ − x₀], A the rest area.
 /// Coordinates are ordered x0.x, x0.y, x1.x, …; forces are −gradient.
+///
+/// Not simulated yet: [`System`](crate::System) is 3D only, so `Tri3` serves
+/// derivative checks ([`crate::check`]) and 2D experiments with its own
+/// energy, gradient and Hessian. It is therefore not in the
+/// [prelude](crate::prelude); import it as `ergon::Tri3`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tri3<M> {
     simplex: Simplex<2, 3>,

@@ -16,8 +16,9 @@
 //! | [`RungeKutta::heun`] | y⁺ = y + h/2 (f(y) + f(y + h f(y))) | 2 | never, slowly |
 //! | [`RungeKutta::rk4`] | classic four-stage | 4 | hω ≤ 2√2 |
 
+use crate::assembly::Assembly;
 use crate::error::{Error, Result};
-use crate::implicit_euler::Dynamics;
+use crate::integrator::Dynamics;
 use crate::integrator::{check_time_step, Integrator};
 use crate::report::StepReport;
 use crate::system::System;
@@ -37,6 +38,8 @@ struct Work {
     inv_mass: Vec<f64>,
     /// Velocity of each fixed DOF over the step (x̄ − x₀)/h, 0 elsewhere.
     v_fixed: Vec<f64>,
+    /// The force evaluator, rebuilt when the system's revision changes.
+    evaluator: Option<Assembly>,
 }
 
 impl Work {
@@ -77,11 +80,19 @@ impl Work {
     }
 
     /// a(x) = −M⁻¹ ∇W(x) on free DOFs, 0 on fixed ones, into `out`.
-    fn acceleration(system: &System, x: &[f64], g: &mut [f64], inv_mass: &[f64], out: &mut [f64]) {
-        system.gradient(x, g);
+    fn acceleration(
+        evaluator: &mut Option<Assembly>,
+        system: &System,
+        x: &[f64],
+        g: &mut [f64],
+        inv_mass: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        Assembly::current(evaluator, system)?.gradient(system, x, g);
         for ((o, gd), w) in out.iter_mut().zip(g.iter()).zip(inv_mass) {
             *o = -gd * w;
         }
+        Ok(())
     }
 
     /// Checks the end state (`xs`, `vs`) and writes it into the system.
@@ -241,7 +252,14 @@ impl Integrator for RungeKutta {
             }
             // kᵢ = f(Yᵢ): (Vᵢ, a(Xᵢ)) for M ẍ = f, (a(Xᵢ), 0) for M ẋ = f;
             // fixed DOFs move kinematically.
-            Work::acceleration(system, &w.xs, &mut w.g, &w.inv_mass, &mut w.kv[i]);
+            Work::acceleration(
+                &mut w.evaluator,
+                system,
+                &w.xs,
+                &mut w.g,
+                &w.inv_mass,
+                &mut w.kv[i],
+            )?;
             if overdamped {
                 std::mem::swap(&mut w.kx[i], &mut w.kv[i]);
                 w.kv[i].iter_mut().for_each(|k| *k = 0.0);
@@ -313,7 +331,14 @@ impl Integrator for SymplecticEuler {
     fn step(&mut self, system: &mut System, h: f64) -> Result<StepReport> {
         let w = &mut self.work;
         w.begin(system, h, 1)?;
-        Work::acceleration(system, &w.x0, &mut w.g, &w.inv_mass, &mut w.kv[0]);
+        Work::acceleration(
+            &mut w.evaluator,
+            system,
+            &w.x0,
+            &mut w.g,
+            &w.inv_mass,
+            &mut w.kv[0],
+        )?;
         for d in 0..w.xs.len() {
             w.vs[d] = w.v0[d] + h * w.kv[0][d];
             w.xs[d] = w.x0[d] + h * w.vs[d];

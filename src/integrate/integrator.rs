@@ -24,7 +24,7 @@
 //!         check_time_step(h)?;
 //!         sys.validate(true)?;
 //!         self.grad.resize(sys.num_dofs(), 0.0);
-//!         sys.gradient(sys.positions(), &mut self.grad);
+//!         sys.gradient(sys.positions(), &mut self.grad)?;
 //!         let masses = sys.masses().to_vec();
 //!         let (fixed, targets) = (sys.fixed().to_vec(), sys.targets().to_vec());
 //!         let (x, v) = sys.state_mut();
@@ -71,6 +71,17 @@ pub trait Integrator {
 
     /// Advances `system` from t to t + h.
     fn step(&mut self, system: &mut System, h: f64) -> Result<StepReport>;
+}
+
+/// Which equation of motion [`ImplicitEuler`](crate::implicit_euler::ImplicitEuler) and
+/// the explicit [`RungeKutta`](crate::explicit::RungeKutta) integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dynamics {
+    /// M ẍ = f: e(x) = 1/(2h²) ‖x − x_n − h v_n‖²_M + W(x).
+    #[default]
+    Newtonian,
+    /// M ẋ = f (overdamped, first order): e(x) = 1/(2h) ‖x − x_n‖²_M + W(x).
+    Overdamped,
 }
 
 /// Checks a time step: finite and > 0 ([`Error::InvalidParameter`]).

@@ -16,10 +16,9 @@
 //! shifts it when M + h²K is indefinite); per-element projection can be
 //! chosen instead.
 
-use crate::assembly::Assembly;
 use crate::error::{Error, Result};
-use crate::implicit_euler::IncrementalPotential;
-use crate::integrator::{check_time_step, Integrator};
+use crate::integrate::potential::{IncrementalPotential, Start};
+use crate::integrator::{check_time_step, Dynamics, Integrator};
 use crate::linear_solver::{Cholesky, LinearSolver};
 use crate::newton::Objective;
 use crate::projection::Projection;
@@ -32,12 +31,7 @@ pub struct LinearizedImplicitEuler {
     /// Element Hessian projection (default [`Projection::None`]).
     pub projection: Projection,
     solver: Box<dyn LinearSolver>,
-    assembly: Option<Assembly>,
-    x_prev: Vec<f64>,
-    x_hat: Vec<f64>,
-    x: Vec<f64>,
-    g_full: Vec<f64>,
-    z: Vec<f64>,
+    potential: IncrementalPotential,
     g: Vec<f64>,
     d: Vec<f64>,
 }
@@ -63,12 +57,7 @@ impl LinearizedImplicitEuler {
         Self {
             projection: Projection::None,
             solver,
-            assembly: None,
-            x_prev: Vec::new(),
-            x_hat: Vec::new(),
-            x: Vec::new(),
-            g_full: Vec::new(),
-            z: Vec::new(),
+            potential: IncrementalPotential::new(),
             g: Vec::new(),
             d: Vec::new(),
         }
@@ -83,39 +72,14 @@ impl Integrator for LinearizedImplicitEuler {
     fn step(&mut self, system: &mut System, h: f64) -> Result<StepReport> {
         check_time_step(h)?;
         system.validate(true)?;
-        let assembly = Assembly::current(&mut self.assembly, system)?;
-        let n = system.num_dofs();
-        for b in [
-            &mut self.x_prev,
-            &mut self.x_hat,
-            &mut self.x,
-            &mut self.g_full,
-        ] {
-            b.resize(n, 0.0);
-        }
-        let (fixed, targets, v) = (system.fixed(), system.targets(), system.velocities());
-        self.x_prev.copy_from_slice(system.positions());
-        for d in 0..n {
-            self.x_hat[d] = self.x_prev[d] + h * v[d];
-            self.x[d] = if fixed[d] { targets[d] } else { self.x_prev[d] };
-        }
         // Linearize at x_n (free DOFs), fixed DOFs at their targets.
-        self.z.clear();
-        self.z
-            .extend(assembly.free_dofs().iter().map(|&d| self.x_prev[d]));
-        let m = self.z.len();
+        let pot = &mut self.potential;
+        pot.begin_step(system, h, Dynamics::Newtonian, Start::Current)?;
+        let (mut ip, z) = pot.objective(system);
+        let m = z.len();
         self.g.resize(m, 0.0);
         self.d.resize(m, 0.0);
-        let mut ip = IncrementalPotential::new(
-            system,
-            assembly,
-            &self.x_hat,
-            1.0 / (h * h),
-            h,
-            &mut self.x,
-            &mut self.g_full,
-        );
-        let hessian = ip.gradient_hessian(&self.z, &mut self.g, self.projection)?;
+        let hessian = ip.gradient_hessian(z, &mut self.g, self.projection)?;
         if !self.g.iter().all(|g| g.is_finite()) {
             return Err(Error::Inadmissible(
                 "the energy gradient at x_n is not finite".into(),
@@ -123,11 +87,11 @@ impl Integrator for LinearizedImplicitEuler {
         }
         self.g.iter_mut().for_each(|g| *g = -*g);
         let info = self.solver.solve(hessian, &self.g, &mut self.d)?;
-        for (zi, di) in self.z.iter_mut().zip(&self.d) {
+        for (zi, di) in z.iter_mut().zip(&self.d) {
             *zi += di;
         }
-        let energy = ip.value(&self.z);
-        if !self.z.iter().all(|z| z.is_finite()) {
+        let energy = ip.value(z);
+        if !z.iter().all(|z| z.is_finite()) {
             return Err(Error::NonFinite(format!(
                 "state after a linearized implicit Euler step of h = {h:e}"
             )));
@@ -138,16 +102,7 @@ impl Integrator for LinearizedImplicitEuler {
                  (an element inverted or a barrier was crossed)"
             )));
         }
-        let free = self.assembly.as_ref().expect("built above").free_dofs();
-        for (&d, &zi) in free.iter().zip(&self.z) {
-            self.x[d] = zi;
-        }
-        let (x, v) = system.state_mut();
-        for d in 0..n {
-            x[d] = self.x[d];
-            v[d] = (self.x[d] - self.x_prev[d]) / h;
-        }
-        system.set_time(system.time() + h);
+        pot.finish_step(system, h);
         log::debug!("linearized implicit Euler: h = {h:e}, linear solve {info:?}");
         Ok(StepReport {
             time: system.time(),

@@ -5,5 +5,6 @@ pub mod explicit;
 pub mod implicit_euler;
 pub mod integrator;
 pub mod linearized_implicit_euler;
+pub mod potential;
 pub mod quasi_static;
 pub mod xpbd;

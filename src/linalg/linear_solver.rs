@@ -23,7 +23,7 @@
 //!   [`AUTO_PCG_FROM`] unknowns, inexact-Newton PCG from there.
 
 pub use super::block_jacobi::BlockJacobi;
-use crate::error::{Error, Result};
+use crate::error::{Error, LinearSolveFailure, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
@@ -204,14 +204,14 @@ impl Cholesky {
             ordering,
             CholeskySymbolicParams::default(),
         )
-        .map_err(|e| Error::LinearSolver(format!("symbolic Cholesky: {e:?}")))?;
+        .map_err(LinearSolveFailure::Symbolic)?;
         let par = self.par();
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, par),
         ]);
-        self.stack = MemBuffer::try_new(req)
-            .map_err(|_| Error::LinearSolver("out of memory for Cholesky workspace".into()))?;
+        self.stack =
+            MemBuffer::try_new(req).map_err(|_| LinearSolveFailure::OutOfMemory("Cholesky"))?;
         self.factor = vec![0.0; symbolic.len_val()];
         self.shifted = vec![0.0; a.symbolic().row_idx().len()];
         self.diagonal = (0..a.ncols())
@@ -221,7 +221,7 @@ impl Cholesky {
                 rows.iter()
                     .position(|&i| i == j)
                     .map(|p| start + p)
-                    .ok_or_else(|| Error::LinearSolver(format!("column {j} has no diagonal entry")))
+                    .ok_or_else(|| LinearSolveFailure::MissingDiagonal { column: j }.into())
             })
             .collect::<Result<_>>()?;
         self.rhs = vec![0.0; a.nrows()];
@@ -313,9 +313,7 @@ impl LinearSolver for Cholesky {
                 shift *= self.shift_growth;
             }
             if !ok {
-                return Err(Error::LinearSolver(format!(
-                    "matrix not positive definite even with diagonal shift {shift:.3e}"
-                )));
+                return Err(LinearSolveFailure::NotPositiveDefinite { shift }.into());
             }
         }
         let par = self.par();
@@ -326,7 +324,7 @@ impl LinearSolver for Cholesky {
         llt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut self.stack));
         x.copy_from_slice(&self.rhs);
         if !x.iter().all(|v| v.is_finite()) {
-            return Err(Error::LinearSolver("non-finite Cholesky solution".into()));
+            return Err(LinearSolveFailure::NonFinite("Cholesky solution").into());
         }
         Ok(LinearSolveInfo {
             iterations: attempts,
@@ -923,7 +921,7 @@ impl LinearSolver for Pcg {
         info.tolerance = eta;
         info.time = start.elapsed();
         if !x.iter().all(|v| v.is_finite()) {
-            return Err(Error::LinearSolver("non-finite CG iterate".into()));
+            return Err(LinearSolveFailure::NonFinite("CG iterate").into());
         }
         self.last.clear();
         self.last.extend_from_slice(x);

@@ -57,7 +57,7 @@ fn gradient_matches_finite_differences() {
     let sys = system();
     let x = sys.positions().to_vec();
     let mut g = vec![0.0; sys.num_dofs()];
-    sys.gradient(&x, &mut g);
+    sys.gradient(&x, &mut g).unwrap();
     let h = 1e-6;
     let mut xp = x.clone();
     for d in (0..sys.num_dofs()).step_by(7) {

@@ -7,6 +7,7 @@ use ergon::energies::{
 };
 use ergon::prelude::*;
 use ergon::stencil::flatten;
+use ergon::Tri3;
 
 fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.3).unwrap()
@@ -436,7 +437,9 @@ fn one_wrong_hessian_entry_fails_and_names_the_entry() {
     );
     // into_result carries the printed report.
     match r.into_result() {
-        Err(Error::DerivativeCheck(msg)) => assert!(msg.contains("hessian[(4,1)]")),
+        Err(Error::DerivativeCheck(report)) => {
+            assert!(report.to_string().contains("hessian[(4,1)]"))
+        }
         other => panic!("expected a DerivativeCheck error, got {other:?}"),
     }
 }

@@ -14,6 +14,7 @@
 use ergon::ad;
 use ergon::energies::*;
 use ergon::prelude::*;
+use ergon::Tri3;
 use nalgebra::{DMatrix, Rotation3, Unit};
 
 // ---------------------------------------------------------------------------

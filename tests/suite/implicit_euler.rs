@@ -81,7 +81,7 @@ fn free_flight_conserves_linear_momentum_and_balances_angular_momentum() {
         // Angular momentum: backward Euler gives exactly
         // L_{n+1} − L_n = h Σ x_n × f(x_{n+1}) (with Σ x_{n+1} × f(x_{n+1}) = 0
         // this is −h² Σ v_{n+1} × f(x_{n+1}), an O(h²) drift per step).
-        sys.gradient(sys.positions(), &mut grad);
+        sys.gradient(sys.positions(), &mut grad).unwrap();
         let torque = (0..sys.num_vertices()).fold(Vector3::zeros(), |t, v| {
             let x = Vector3::from_column_slice(&x_prev[3 * v..3 * v + 3]);
             let f = -Vector3::from_column_slice(&grad[3 * v..3 * v + 3]);

@@ -49,8 +49,8 @@ fn particle_on_line_explicit_vs_implicit_on_both_sides_of_the_bound() {
         let mut be = ImplicitEuler::with_settings(NewtonSettings {
             tolerance: 1e-13,
             ..Default::default()
-        });
-        be.dynamics = Dynamics::Overdamped;
+        })
+        .with_dynamics(Dynamics::Overdamped);
         let (mut ye, mut yi) = (y0, y0);
         for _ in 0..40 {
             fe.step(&mut explicit, h).unwrap();

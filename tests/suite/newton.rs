@@ -94,8 +94,8 @@ fn particle_on_line_overdamped_matches_the_lecture_for_any_h() {
         let mut euler = ImplicitEuler::with_settings(NewtonSettings {
             tolerance: 1e-12,
             ..Default::default()
-        });
-        euler.dynamics = Dynamics::Overdamped;
+        })
+        .with_dynamics(Dynamics::Overdamped);
         let mut y = 1.0;
         for _ in 0..5 {
             let report = euler.step(&mut sys, h).unwrap();

@@ -55,7 +55,7 @@ fn tip_deflection(k: usize, load_steps: usize) -> f64 {
     assert!(report.converged, "{report}");
     // Equilibrium: the residual force is tiny compared with the load.
     let mut g = vec![0.0; sys.num_dofs()];
-    sys.gradient(sys.positions(), &mut g);
+    sys.gradient(sys.positions(), &mut g).unwrap();
     let weight = RHO * G * L * T * T;
     let free_residual = sys
         .free_dofs()
