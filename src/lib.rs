@@ -158,7 +158,7 @@ pub mod prelude {
 pub mod sim {
     /// Everything needed to build a [`System`](crate::System) and step it:
     /// `use ergon::sim::prelude::*;` (the energy [prelude](crate::prelude),
-    /// the system, mesh generators, the integrators and the [`Integrator`]
+    /// the system, mesh generators, the integrators and the [`Integrator`](crate::integrator::Integrator)
     /// trait whose `step` they share).
     ///
     /// ```
