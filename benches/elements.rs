@@ -241,5 +241,144 @@ fn materials(c: &mut Criterion) {
     bench_material(c, "Arap", &Arap::new(l));
 }
 
-criterion_group!(benches, newton, materials);
+// ---------------------------------------------------------------------------
+// Principal-stretch and anisotropic materials on the Newton path (issue 10,
+// items 3–4): `Tet4::evaluate(x, Need::Hessian(Projection::Abs))`, the
+// call the assembly makes, against the hand-coded Neo-Hookean in the same
+// run. Run: `cargo bench --bench elements -- newton-path/`.
+// ---------------------------------------------------------------------------
+
+/// Corotated on the stretch trait: μ Σ(σᵢ − 1)² + λ/2 (Σσᵢ − 3)² (equal to
+/// the built-in on det F > 0, where the signed stretches are positive).
+struct CorotatedStretches(Lame);
+
+impl StretchDensity for CorotatedStretches {
+    fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
+        let tr = s.iter().fold(T::from(-(D as f64)), |a, &x| a + x);
+        s.iter().fold(T::zero(), |a, &x| a + (x - 1.0) * (x - 1.0)) * self.0.mu
+            + tr * tr * (0.5 * self.0.lambda)
+    }
+}
+
+impl EnergyDensity for CorotatedStretches {
+    stretch_kernels!();
+}
+
+/// ARAP on the stretch trait: μ Σ(σᵢ − 1)².
+struct ArapStretches(f64);
+
+impl StretchDensity for ArapStretches {
+    fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
+        s.iter().fold(T::zero(), |a, &x| a + (x - 1.0) * (x - 1.0)) * self.0
+    }
+}
+
+impl EnergyDensity for ArapStretches {
+    stretch_kernels!();
+}
+
+/// The HGO fiber model written as ψ(F) only, as a new user would: every
+/// derivative from the trait's AD defaults.
+struct HgoPsiOnly {
+    lame: Lame,
+    k1: f64,
+    k2: f64,
+    a: Vector3<f64>,
+}
+
+impl EnergyDensity for HgoPsiOnly {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let j = det(f);
+        if j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let ln_j = j.ln();
+        let (mu, lambda) = (self.lame.mu, self.lame.lambda);
+        let mut psi =
+            (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
+        let fa = SVector::<T, D>::from_fn(|i, _| {
+            (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k])
+        });
+        let e = fa.iter().fold(T::zero(), |s, &x| s + x * x) - 1.0;
+        if e > 0.0 {
+            psi += ((e * e * self.k2).exp() - 1.0) * (0.5 * self.k1 / self.k2);
+        }
+        psi
+    }
+}
+
+fn newton_path(c: &mut Criterion) {
+    let rest = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.1, 0.0),
+        Vector3::new(0.2, 0.9, 0.1),
+        Vector3::new(0.1, 0.2, 1.1),
+    ];
+    let f = deformation();
+    let x = rest.map(|p| f * p + Vector3::new(0.5, -0.2, 0.3));
+    let l = lame();
+    let mut g = modest_group(c, "newton-path");
+    fn case<M: EnergyDensity>(
+        g: &mut BenchmarkGroup<'_, WallTime>,
+        name: &str,
+        rest: &[Vector3<f64>; 4],
+        x: &[Vector3<f64>; 4],
+        m: M,
+    ) {
+        let tet = Tet4::new(rest, m).expect("non-degenerate");
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(&tet).evaluate(black_box(x), Need::Hessian(Projection::Abs)))
+        });
+    }
+    case(&mut g, "NeoHookean/hand", &rest, &x, NeoHookean::new(l));
+    let mu1 = 2.0 * l.mu / 1.7 * 0.9;
+    let ogden = Ogden::new(
+        &[(mu1, 1.7), (-0.1 * l.mu, -2.0)],
+        l.lambda + mu1 - 0.1 * l.mu,
+    )
+    .expect("valid");
+    case(&mut g, "Ogden-2-terms/stretches", &rest, &x, ogden);
+    case(
+        &mut g,
+        "Ogden-1-term/stretches",
+        &rest,
+        &x,
+        Ogden::from_lame(l, 1.7).expect("valid"),
+    );
+    case(
+        &mut g,
+        "SymmetricDirichlet/stretches",
+        &rest,
+        &x,
+        SymmetricDirichlet::new(l.mu).expect("valid"),
+    );
+    case(&mut g, "Corotated/polar-hand", &rest, &x, Corotated::new(l));
+    case(
+        &mut g,
+        "Corotated/stretches",
+        &rest,
+        &x,
+        CorotatedStretches(l),
+    );
+    case(&mut g, "Arap/polar-hand", &rest, &x, Arap::new(l));
+    case(&mut g, "Arap/stretches", &rest, &x, ArapStretches(l.mu));
+    let (k1, k2) = (2.0 * l.mu, 1.5);
+    let hgo = HolzapfelGasserOgden::new(l, k1, k2, 0.0, Vector3::x()).expect("valid");
+    case(&mut g, "HGO/anisotropic-invariants", &rest, &x, hgo);
+    case(
+        &mut g,
+        "HGO/psi-only",
+        &rest,
+        &x,
+        HgoPsiOnly {
+            lame: l,
+            k1,
+            k2,
+            a: Vector3::x(),
+        },
+    );
+    g.finish();
+}
+
+criterion_group!(benches, newton, materials, newton_path);
 criterion_main!(benches);

@@ -14,6 +14,9 @@
 //! | [`StableNeoHookean`] | μ'/2(I₁ − D) + λ'/2(J − α)² − μ'/2 ln(I₁ + 1) | finite under inversion |
 //! | [`Arap`] | μ‖F − R‖² | shape only |
 //! | [`MooneyRivlin`] | C₁₀(Ī₁ − 3) + C₀₁(Ī₂ − 3) + κ/2 (J − 1)² | written in invariants ([`IsotropicDensity`](crate::IsotropicDensity)): no hand-coded kernel |
+//! | [`Ogden`] | Σₚ μₚ/αₚ (Σᵢ \|σᵢ\|^αₚ − 3) − μ̃(J − 1) + κ/2 (J − 1)² | real αₚ, in signed stretches ([`StretchDensity`](crate::StretchDensity)); finite when inverted |
+//! | [`SymmetricDirichlet`] | μ/4 Σᵢ (σᵢ² + σᵢ⁻² − 2) | in signed stretches; +∞ at σᵢ = 0 |
+//! | [`HolzapfelGasserOgden`] | Neo-Hookean + Σ_f k₁/(2k₂)(exp(k₂⟨E_f⟩²) − 1), E_f = κ(I₁ − 3) + (1 − 3κ)(I_f − 1) | fibers a (I₄), b (I₆), in anisotropic invariants ([`AnisotropicDensity`](crate::AnisotropicDensity)) |
 //!
 //! Discrete stencils ([`Stencil`](crate::Stencil)s over a few vertices, all
 //! with hand-coded gradients and Hessians; `k` is `with_stiffness`, default 1):
@@ -35,12 +38,15 @@ mod corotated;
 mod dihedral_bending;
 mod distance;
 mod half_space_barrier;
+mod holzapfel_gasser_ogden;
 mod linear_elastic;
 mod mooney_rivlin;
 mod neo_hookean;
+mod ogden;
 mod spring;
 mod stable_neo_hookean;
 mod stvk;
+mod symmetric_dirichlet;
 mod volume_preservation;
 
 pub use anchor::Anchor;
@@ -50,10 +56,13 @@ pub use corotated::Corotated;
 pub use dihedral_bending::DihedralBending;
 pub use distance::Distance;
 pub use half_space_barrier::HalfSpaceBarrier;
+pub use holzapfel_gasser_ogden::HolzapfelGasserOgden;
 pub use linear_elastic::LinearElastic;
 pub use mooney_rivlin::MooneyRivlin;
 pub use neo_hookean::NeoHookean;
+pub use ogden::Ogden;
 pub use spring::Spring;
 pub use stable_neo_hookean::StableNeoHookean;
 pub use stvk::StVK;
+pub use symmetric_dirichlet::SymmetricDirichlet;
 pub use volume_preservation::VolumePreservation;

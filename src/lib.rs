@@ -114,24 +114,29 @@ pub mod solve;
 
 // The flat module paths of earlier releases (`ergon::density`, `ergon::newton`, …) stay
 // valid: each names the module in its pipeline folder.
-pub use assemble::{assembly, system, term};
+pub use assemble::{assembly, per_element, system, term};
 pub(crate) use element::simplex;
 pub use element::{tet4, tri3};
-pub use energy::{constraint, density, evaluation, isotropic, lame, math, scalar, stencil};
+pub use energy::{
+    anisotropic, constraint, density, evaluation, isotropic, lame, math, scalar, stencil, stretch,
+};
 pub use integrate::{
     explicit, implicit_euler, integrator, linearized_implicit_euler, quasi_static, xpbd,
 };
 pub use linalg::{linear_solver, projection};
 pub use solve::{line_search, newton, report};
 
+pub use anisotropic::{AnisotropicDensity, FiberInvariants, Fibers};
 pub use density::{EnergyDensity, EnergyDensityExt};
 pub use error::{Error, Result};
 pub use evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
 pub use isotropic::{Invariants, IsotropicDensity};
 pub use lame::Lame;
+pub use per_element::TetInfo;
 pub use projection::Projection;
 pub use scalar::Real;
 pub use stencil::{Stencil, StencilExt};
+pub use stretch::StretchDensity;
 pub use system::System;
 pub use term::{Elements, Term};
 pub use tet4::Tet4;
@@ -140,6 +145,7 @@ pub use tri3::Tri3;
 /// Everything needed to write an energy: `use ergon::prelude::*;`.
 pub mod prelude {
     pub use crate::ad;
+    pub use crate::anisotropic::{AnisotropicDensity, FiberInvariants, Fibers};
     pub use crate::constraint::{Constraint, ConstraintKind};
     pub use crate::density::{EnergyDensity, EnergyDensityExt};
     pub use crate::error::{positive_parameter, Error, Result};
@@ -150,8 +156,10 @@ pub mod prelude {
     pub use crate::projection::{project_isotropic, project_symmetric, Projection, StretchHessian};
     pub use crate::scalar::Real;
     pub use crate::stencil::{Stencil, StencilExt};
+    pub use crate::stretch::StretchDensity;
     pub use crate::tet4::Tet4;
     pub use crate::tri3::Tri3;
+    pub use crate::{fiber_kernels, stretch_kernels};
     pub use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
 }
 

@@ -2,5 +2,6 @@
 //! energy, gradient and Hessian (pattern built once, values refilled).
 
 pub mod assembly;
+pub mod per_element;
 pub mod system;
 pub mod term;

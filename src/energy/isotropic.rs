@@ -167,7 +167,7 @@ fn invariant_gradients<const D: usize>(
 
 /// H += s ∂²J/∂F² on the lower triangle: in 3D ∂²J/∂F_ij∂F_kl =
 /// Σ εᵢₖₘ εⱼₗₙ F_mn (nonzero for i ≠ k and j ≠ l), in 2D εᵢₖ εⱼₗ.
-fn add_det_hessian<const D: usize, const DD: usize>(
+pub(crate) fn add_det_hessian<const D: usize, const DD: usize>(
     h: &mut SMatrix<f64, DD, DD>,
     f: &SMatrix<f64, D, D>,
     s: f64,
@@ -202,7 +202,7 @@ fn add_det_hessian<const D: usize, const DD: usize>(
 
 /// H += s vec(U) vec(V)ᵀ + s vec(V) vec(U)ᵀ on the lower triangle (r ≥ c);
 /// with U = V, pass s/2.
-fn add_sym_outer<const D: usize, const DD: usize>(
+pub(crate) fn add_sym_outer<const D: usize, const DD: usize>(
     h: &mut SMatrix<f64, DD, DD>,
     u: &SMatrix<f64, D, D>,
     v: &SMatrix<f64, D, D>,
@@ -218,7 +218,7 @@ fn add_sym_outer<const D: usize, const DD: usize>(
 }
 
 /// H += s ∂²I₂/∂F² on the lower triangle (module documentation).
-fn add_i2_hessian<const D: usize, const DD: usize>(
+pub(crate) fn add_i2_hessian<const D: usize, const DD: usize>(
     h: &mut SMatrix<f64, DD, DD>,
     f: &SMatrix<f64, D, D>,
     i1: f64,

@@ -2,6 +2,7 @@
 //! discrete energy over a few vertices, a constraint), the scalar bound, the math they use and the
 //! Lamé parameters.
 
+pub mod anisotropic;
 pub mod constraint;
 pub mod density;
 pub mod evaluation;
@@ -10,3 +11,4 @@ pub mod lame;
 pub mod math;
 pub mod scalar;
 pub mod stencil;
+pub mod stretch;

@@ -27,6 +27,7 @@ mod prelude {
     pub use ergon::prelude::*;
 }
 
+mod anisotropic;
 mod assembly;
 mod check;
 mod elements;
@@ -42,3 +43,4 @@ mod projection;
 mod public_api;
 mod quasi_static;
 mod stencils;
+mod stretch;
