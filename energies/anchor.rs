@@ -78,15 +78,17 @@ impl Anchor {
 impl Stencil<1, 3> for Anchor {
     fn energy<T: Real>(&self, x: &[Vector3<T>; 1]) -> T {
         let d = Vector3::from_fn(|i, _| x[0][i] - self.target[i]);
-        dot(&d, &d) * (0.5 * self.stiffness)
+        overflow_to_infinity(dot(&d, &d) * (0.5 * self.stiffness), || {
+            x.iter().all(finite_entries)
+        })
     }
 
     fn gradient(&self, x: &[Vector3<f64>; 1]) -> SVector<f64, 3> {
-        (x[0] - self.target) * self.stiffness
+        self.energy_gradient_hessian(x).1
     }
 
-    fn hessian(&self, _x: &[Vector3<f64>; 1]) -> SMatrix<f64, 3, 3> {
-        Matrix3::identity() * self.stiffness
+    fn hessian(&self, x: &[Vector3<f64>; 1]) -> SMatrix<f64, 3, 3> {
+        self.energy_gradient_hessian(x).2
     }
 
     fn energy_gradient_hessian(
@@ -94,10 +96,12 @@ impl Stencil<1, 3> for Anchor {
         x: &[Vector3<f64>; 1],
     ) -> (f64, SVector<f64, 3>, SMatrix<f64, 3, 3>) {
         let d = x[0] - self.target;
-        (
+        let (mut g, mut h) = (d * self.stiffness, Matrix3::identity() * self.stiffness);
+        let energy = overflow_to_inadmissible(
             0.5 * self.stiffness * d.norm_squared(),
-            d * self.stiffness,
-            Matrix3::identity() * self.stiffness,
-        )
+            &mut [g.as_mut_slice(), h.as_mut_slice()],
+            || x.iter().all(finite_entries),
+        );
+        (energy, g, h)
     }
 }

@@ -8,7 +8,8 @@ use crate::prelude::*;
 ///
 /// Penalizes only the distance to the nearest rotation (no volume term:
 /// λ plays no role). The polar factor needs det F ≠ 0: at an exactly singular
-/// F, ψ = +∞ (zero derivatives).
+/// F, ψ = +∞ (zero derivatives). The polar factor is scale-safe, so
+/// F = 10¹⁰⁰ I gives its finite ψ; beyond f64, ψ = +∞ with zero derivatives.
 /// Reference: Sorkine & Alexa, "As-rigid-as-possible surface modeling"
 /// (SGP 2007); Smith, de Goes, Kim, "Analytic eigensystems for isotropic
 /// distortion energies" (TOG 2019), §5.
@@ -27,29 +28,32 @@ impl Arap {
 impl EnergyDensity for Arap {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
         match polar_rotation(f) {
-            Some(r) => norm_squared(&(f - r)) * self.mu,
+            Some(r) => overflow_to_infinity(norm_squared(&(f - r)) * self.mu, || finite_entries(f)),
             None => T::from(f64::INFINITY),
         }
     }
 
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        match polar_rotation(f) {
-            Some(r) => (f - r) * (2.0 * self.mu),
-            None => SMatrix::zeros(),
-        }
+        let Some(r) = polar_rotation(f) else {
+            return SMatrix::zeros();
+        };
+        let d = f - r;
+        let mut p = d * (2.0 * self.mu);
+        overflow_to_inadmissible(norm_squared(&d) * self.mu, &mut [p.as_mut_slice()], || {
+            finite_entries(f)
+        });
+        p
     }
 
     fn tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let Some((r, s)) = polar(f) else {
-            return SMatrix::zeros();
-        };
-        self.tangent_from_polar(&r, &s)
+        self.psi_stress_tangent(f).2
     }
 
-    /// ψ, P and ∂P/∂F sharing one polar decomposition.
+    /// ψ, P and ∂P/∂F sharing one polar decomposition; +∞ with zero
+    /// derivatives where any of them leaves f64.
     fn psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
@@ -58,11 +62,14 @@ impl EnergyDensity for Arap {
             return (f64::INFINITY, SMatrix::zeros(), SMatrix::zeros());
         };
         let d = f - r;
-        (
+        let mut p = d * (2.0 * self.mu);
+        let mut a: SMatrix<f64, DD, DD> = self.tangent_from_polar(&r, &s);
+        let psi = overflow_to_inadmissible(
             norm_squared(&d) * self.mu,
-            d * (2.0 * self.mu),
-            self.tangent_from_polar(&r, &s),
-        )
+            &mut [p.as_mut_slice(), a.as_mut_slice()],
+            || finite_entries(f),
+        );
+        (psi, p, a)
     }
 
     /// Analytic eigensystem on σ ≥ 0, with ψᵢ = 2μ(σᵢ − 1): shear 2μ,
@@ -72,16 +79,19 @@ impl EnergyDensity for Arap {
         f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        let j = det(f);
-        if j == 0.0 || !j.is_finite() {
+        if inverse(f).is_none() {
             return SMatrix::zeros();
         }
         let two_mu = 2.0 * self.mu;
-        project_isotropic(self, f, projection, false, |s| StretchHessian {
-            scaling: Matrix3::identity() * two_mu,
-            shear: [two_mu; 3],
-            rotation: [(0, 1), (0, 2), (1, 2)].map(|(a, b)| two_mu * (1.0 - 2.0 / (s[a] + s[b]))),
-        })
+        let mut a: SMatrix<f64, DD, DD> =
+            project_isotropic(self, f, projection, false, |s| StretchHessian {
+                scaling: Matrix3::identity() * two_mu,
+                shear: [two_mu; 3],
+                rotation: [(0, 1), (0, 2), (1, 2)]
+                    .map(|(a, b)| two_mu * (1.0 - 2.0 / (s[a] + s[b]))),
+            });
+        overflow_to_inadmissible(0.0, &mut [a.as_mut_slice()], || finite_entries(f));
+        a
     }
 }
 

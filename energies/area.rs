@@ -133,20 +133,24 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 
 impl Stencil<3, 9> for Area {
     fn energy<T: Real>(&self, x: &[Vector3<T>; 3]) -> T {
-        let n = cross(&(x[1] - x[0]), &(x[2] - x[0]));
-        let n2 = dot(&n, &n);
+        let twice_area = norm(&cross(&(x[1] - x[0]), &(x[2] - x[0])));
         let half_kc = 0.5 * self.constraint_stiffness();
-        if self.collapsed(n2.re().sqrt()) {
-            let c = 0.5 * n2.re().sqrt() - self.rest_area;
+        if self.collapsed(twice_area.re()) {
+            let c = 0.5 * twice_area.re() - self.rest_area;
             return T::from(half_kc * c * c);
         }
-        let c = n2.sqrt() * 0.5 - self.rest_area;
-        c * c * half_kc
+        let c = twice_area * 0.5 - self.rest_area;
+        overflow_to_infinity(c * c * half_kc, || x.iter().all(finite_entries))
     }
 
     fn gradient(&self, x: &[Vector3<f64>; 3]) -> SVector<f64, 9> {
         let (c, g) = self.constraint_gradient(x);
-        g * (self.constraint_stiffness() * c)
+        let kc = self.constraint_stiffness();
+        let mut g = g * (kc * c);
+        overflow_to_inadmissible(0.5 * kc * c * c, &mut [g.as_mut_slice()], || {
+            x.iter().all(finite_entries)
+        });
+        g
     }
 
     fn hessian(&self, x: &[Vector3<f64>; 3]) -> SMatrix<f64, 9, 9> {
@@ -159,7 +163,7 @@ impl Stencil<3, 9> for Area {
     ) -> (f64, SVector<f64, 9>, SMatrix<f64, 9, 9>) {
         let kc = self.constraint_stiffness();
         let n = (x[1] - x[0]).cross(&(x[2] - x[0]));
-        let twice_area = n.norm();
+        let twice_area = norm(&n);
         let c = 0.5 * twice_area - self.rest_area;
         let energy = 0.5 * kc * c * c;
         if self.collapsed(twice_area) {
@@ -192,7 +196,12 @@ impl Stencil<3, 9> for Area {
                 view += block * w;
             }
         }
-        (energy, ga * (kc * c), h)
+        let mut g = ga * (kc * c);
+        let energy =
+            overflow_to_inadmissible(energy, &mut [g.as_mut_slice(), h.as_mut_slice()], || {
+                x.iter().all(finite_entries)
+            });
+        (energy, g, h)
     }
 }
 
@@ -210,7 +219,7 @@ impl Constraint<3, 9> for Area {
     /// C and ∇C = ∇A (zero for a collapsed triangle, see the type's doc).
     fn constraint_gradient(&self, x: &[Vector3<f64>; 3]) -> (f64, SVector<f64, 9>) {
         let n = (x[1] - x[0]).cross(&(x[2] - x[0]));
-        let twice_area = n.norm();
+        let twice_area = norm(&n);
         let mut g = SVector::<f64, 9>::zeros();
         if !self.collapsed(twice_area) {
             let m = n / twice_area;

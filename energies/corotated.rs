@@ -11,6 +11,8 @@ use crate::prelude::*;
 /// with δR from [`polar_rotation_derivative`]. The AD path differentiates
 /// through the Newton polar iteration ([`polar_rotation`]). The polar factor
 /// needs det F ≠ 0: at an exactly singular F, ψ = +∞ (zero derivatives).
+/// The polar factor is scale-safe (R(cF) = R(F)), so F = 10¹⁰⁰ I or
+/// 10⁻²⁰⁰ I give their finite ψ; beyond f64, ψ = +∞ with zero derivatives.
 ///
 /// Inversion: for det F < 0, R is the orthogonal polar factor (det R = −1, a
 /// reflection) and S stays positive definite. ψ is then smooth on all of
@@ -44,27 +46,32 @@ impl EnergyDensity for Corotated {
             return T::from(f64::INFINITY);
         };
         let tr = s.trace() - D as f64;
-        norm_squared(&(f - r)) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda)
+        let psi = norm_squared(&(f - r)) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda);
+        overflow_to_infinity(psi, || finite_entries(f))
     }
 
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let Some((r, s)) = polar(f) else {
             return SMatrix::zeros();
         };
-        self.stress_from_polar(f, &r, &s)
+        let mut p = self.stress_from_polar(f, &r, &s);
+        overflow_to_inadmissible(
+            self.psi_from_polar(f, &r, &s),
+            &mut [p.as_mut_slice()],
+            || finite_entries(f),
+        );
+        p
     }
 
     fn tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let Some((r, s)) = polar(f) else {
-            return SMatrix::zeros();
-        };
-        self.tangent_from_polar(&r, &s)
+        self.psi_stress_tangent(f).2
     }
 
-    /// ψ, P and ∂P/∂F sharing one polar decomposition.
+    /// ψ, P and ∂P/∂F sharing one polar decomposition; +∞ with zero
+    /// derivatives where any of them leaves f64.
     fn psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
@@ -72,13 +79,14 @@ impl EnergyDensity for Corotated {
         let Some((r, s)) = polar(f) else {
             return (f64::INFINITY, SMatrix::zeros(), SMatrix::zeros());
         };
-        let tr = s.trace() - D as f64;
-        let psi = norm_squared(&(f - r)) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda);
-        (
-            psi,
-            self.stress_from_polar(f, &r, &s),
-            self.tangent_from_polar(&r, &s),
-        )
+        let mut p = self.stress_from_polar(f, &r, &s);
+        let mut a: SMatrix<f64, DD, DD> = self.tangent_from_polar(&r, &s);
+        let psi = overflow_to_inadmissible(
+            self.psi_from_polar(f, &r, &s),
+            &mut [p.as_mut_slice(), a.as_mut_slice()],
+            || finite_entries(f),
+        );
+        (psi, p, a)
     }
 
     /// Analytic eigensystem on σ ≥ 0 (the orthogonal polar factor), with
@@ -89,12 +97,11 @@ impl EnergyDensity for Corotated {
         f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        let j = det(f);
-        if j == 0.0 || !j.is_finite() {
+        if inverse(f).is_none() {
             return SMatrix::zeros();
         }
         let Lame { mu, lambda, .. } = self.lame;
-        project_isotropic(self, f, projection, false, |s| {
+        let mut a: SMatrix<f64, DD, DD> = project_isotropic(self, f, projection, false, |s| {
             let tr = s.sum() - 3.0;
             StretchHessian {
                 scaling: Matrix3::from_fn(|a, b| if a == b { 2.0 * mu + lambda } else { lambda }),
@@ -102,11 +109,25 @@ impl EnergyDensity for Corotated {
                 rotation: [(0, 1), (0, 2), (1, 2)]
                     .map(|(a, b)| 2.0 * mu + (2.0 * lambda * tr - 4.0 * mu) / (s[a] + s[b])),
             }
-        })
+        });
+        overflow_to_inadmissible(0.0, &mut [a.as_mut_slice()], || finite_entries(f));
+        a
     }
 }
 
 impl Corotated {
+    /// ψ from the polar factors, exactly as [`EnergyDensity::psi`] for f64.
+    fn psi_from_polar<const D: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        r: &SMatrix<f64, D, D>,
+        s: &SMatrix<f64, D, D>,
+    ) -> f64 {
+        let tr = s.trace() - D as f64;
+        let psi = norm_squared(&(f - r)) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda);
+        overflow_to_infinity(psi, || finite_entries(f))
+    }
+
     /// P = 2μ(F − R) + λ tr(S − I) R.
     fn stress_from_polar<const D: usize>(
         &self,

@@ -104,25 +104,42 @@ pub struct DihedralBending {
 }
 
 /// e = x₁ − x₀, a = x₂ − x₀, b = x₃ − x₀ and the normals n₀ = e × a,
-/// n₁ = b × e, for any scalar.
+/// n₁ = b × e, for any scalar, all times 2^k: θ is scale invariant, and far
+/// from unit scale (coordinates beyond 10^±60, where the normals' products
+/// would overflow) the edges are rescaled by a power of two first
+/// ([`rescale_exponent`]); k = 0 otherwise.
 struct Hinge<T: Real> {
     e: Vector3<T>,
     a: Vector3<T>,
     b: Vector3<T>,
     n0: Vector3<T>,
     n1: Vector3<T>,
+    k: i32,
 }
 
 impl<T: Real> Hinge<T> {
     fn new(x: &[Vector3<T>; 4]) -> Self {
-        let (e, a, b) = (x[1] - x[0], x[2] - x[0], x[3] - x[0]);
+        let (mut e, mut a, mut b) = (x[1] - x[0], x[2] - x[0], x[3] - x[0]);
+        let k = rescale_exponent(e.iter().chain(a.iter()).chain(b.iter()));
+        if k != 0 {
+            for v in [&mut e, &mut a, &mut b] {
+                *v = v.map(|c| times_pow2(c, k));
+            }
+        }
         Self {
             n0: cross(&e, &a),
             n1: cross(&b, &e),
             e,
             a,
             b,
+            k,
         }
+    }
+
+    /// ‖nᵢ‖² of the unscaled hinge (real parts).
+    fn normal_sq(&self, i: usize) -> f64 {
+        let n = if i == 0 { &self.n0 } else { &self.n1 };
+        times_pow2(dot(n, n).re(), -4 * self.k)
     }
 
     /// θ = atan2(−‖e‖ (n₀·b), n₀·n₁).
@@ -228,8 +245,7 @@ impl DihedralBending {
     }
 
     fn degenerate<T: Real>(&self, h: &Hinge<T>) -> bool {
-        dot(&h.n0, &h.n0).re() <= self.collapsed_sq[0]
-            || dot(&h.n1, &h.n1).re() <= self.collapsed_sq[1]
+        h.normal_sq(0) <= self.collapsed_sq[0] || h.normal_sq(1) <= self.collapsed_sq[1]
     }
 
     /// θ and its gradient (and Hessian if `HESSIAN`) in y = (e, a, b);
@@ -239,10 +255,11 @@ impl DihedralBending {
         &self,
         x: &[Vector3<f64>; 4],
     ) -> Option<(f64, SVector<f64, 9>, SMatrix<f64, 9, 9>)> {
-        let Hinge { e, a, b, n0, n1 } = Hinge::new(x);
-        if n0.norm_squared() <= self.collapsed_sq[0] || n1.norm_squared() <= self.collapsed_sq[1] {
+        let hinge = Hinge::new(x);
+        if self.degenerate(&hinge) {
             return None;
         }
+        let Hinge { e, a, b, n0, n1, k } = hinge;
         let (ee, ea, eb, ab) = (e.norm_squared(), e.dot(&a), e.dot(&b), a.dot(&b));
         let l = ee.sqrt();
         let eh = e / l;
@@ -260,9 +277,12 @@ impl DihedralBending {
             &(e * ea - a * ee),
         );
         let (ts, tc) = (c / r2, -s / r2);
+        // Derivatives in the (possibly rescaled) edges; each derivative
+        // order picks up a factor 2^k for the unscaled ones.
         let grad = grad_s * ts + grad_c * tc;
+        let unscaled = |v: f64, order: i32| times_pow2(v, order * k);
         if !HESSIAN {
-            return Some((theta, grad, SMatrix::zeros()));
+            return Some((theta, grad.map(|v| unscaled(v, 1)), SMatrix::zeros()));
         }
         // Second derivatives of atan2: θ_ss = −2sc/r⁴, θ_cc = 2sc/r⁴,
         // θ_sc = (s² − c²)/r⁴; the quadratic form is p ∇sᵀ + q ∇cᵀ.
@@ -293,7 +313,11 @@ impl DihedralBending {
         add_block(&mut h, 2, 0, &h_eb.transpose());
         add_block(&mut h, 1, 2, &h_ab);
         add_block(&mut h, 2, 1, &h_ab.transpose());
-        Some((theta, grad, h))
+        Some((
+            theta,
+            grad.map(|v| unscaled(v, 1)),
+            h.map(|v| unscaled(v, 2)),
+        ))
     }
 }
 
@@ -357,12 +381,19 @@ fn pull_back_hessian(hy: &SMatrix<f64, 9, 9>) -> SMatrix<f64, 12, 12> {
 impl Stencil<4, 12> for DihedralBending {
     fn energy<T: Real>(&self, x: &[Vector3<T>; 4]) -> T {
         let c = self.constraint(x);
-        c * c * (0.5 * self.constraint_stiffness())
+        overflow_to_infinity(c * c * (0.5 * self.constraint_stiffness()), || {
+            x.iter().all(finite_entries)
+        })
     }
 
     fn gradient(&self, x: &[Vector3<f64>; 4]) -> SVector<f64, 12> {
         let (c, g) = self.constraint_gradient(x);
-        g * (self.constraint_stiffness() * c)
+        let kc = self.constraint_stiffness();
+        let mut g = g * (kc * c);
+        overflow_to_inadmissible(0.5 * kc * c * c, &mut [g.as_mut_slice()], || {
+            x.iter().all(finite_entries)
+        });
+        g
     }
 
     fn hessian(&self, x: &[Vector3<f64>; 4]) -> SMatrix<f64, 12, 12> {
@@ -379,11 +410,13 @@ impl Stencil<4, 12> for DihedralBending {
         let kc = self.constraint_stiffness();
         let c = wrap(theta - self.rest_angle);
         let hy = (g * g.transpose() + h * c) * kc;
-        (
+        let (mut g, mut h) = (pull_back_gradient(&(g * (kc * c))), pull_back_hessian(&hy));
+        let energy = overflow_to_inadmissible(
             0.5 * kc * c * c,
-            pull_back_gradient(&(g * (kc * c))),
-            pull_back_hessian(&hy),
-        )
+            &mut [g.as_mut_slice(), h.as_mut_slice()],
+            || x.iter().all(finite_entries),
+        );
+        (energy, g, h)
     }
 }
 

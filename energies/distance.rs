@@ -117,20 +117,24 @@ fn set_pair(g: &mut SVector<f64, 6>, u: &Vector3<f64>) {
 
 impl Stencil<2, 6> for Distance {
     fn energy<T: Real>(&self, x: &[Vector3<T>; 2]) -> T {
-        let e = x[1] - x[0];
-        let l2 = dot(&e, &e);
+        let l = norm(&(x[1] - x[0]));
         let kc = 0.5 * self.constraint_stiffness();
-        if self.collapsed(l2.re().sqrt()) {
-            let c = l2.re().sqrt() - self.rest_length;
+        if self.collapsed(l.re()) {
+            let c = l.re() - self.rest_length;
             return T::from(kc * c * c);
         }
-        let c = l2.sqrt() - self.rest_length;
-        c * c * kc
+        let c = l - self.rest_length;
+        overflow_to_infinity(c * c * kc, || x.iter().all(finite_entries))
     }
 
     fn gradient(&self, x: &[Vector3<f64>; 2]) -> SVector<f64, 6> {
         let (c, g) = self.constraint_gradient(x);
-        g * (self.constraint_stiffness() * c)
+        let kc = self.constraint_stiffness();
+        let mut g = g * (kc * c);
+        overflow_to_inadmissible(0.5 * kc * c * c, &mut [g.as_mut_slice()], || {
+            x.iter().all(finite_entries)
+        });
+        g
     }
 
     fn hessian(&self, x: &[Vector3<f64>; 2]) -> SMatrix<f64, 6, 6> {
@@ -143,7 +147,7 @@ impl Stencil<2, 6> for Distance {
     ) -> (f64, SVector<f64, 6>, SMatrix<f64, 6, 6>) {
         let kc = self.constraint_stiffness();
         let e = x[1] - x[0];
-        let l = e.norm();
+        let l = norm(&e);
         let c = l - self.rest_length;
         let energy = 0.5 * kc * c * c;
         if self.collapsed(l) {
@@ -156,7 +160,7 @@ impl Stencil<2, 6> for Distance {
         let t = c / l;
         let b =
             Matrix3::from_fn(|i, j| kc * ((1.0 - t) * u[i] * u[j] + if i == j { t } else { 0.0 }));
-        let mut h = SMatrix::zeros();
+        let mut h = SMatrix::<f64, 6, 6>::zeros();
         for j in 0..3 {
             for i in 0..3 {
                 h[(i, j)] = b[(i, j)];
@@ -165,7 +169,12 @@ impl Stencil<2, 6> for Distance {
                 h[(i, j + 3)] = -b[(i, j)];
             }
         }
-        (energy, g * (kc * c), h)
+        let mut g = g * (kc * c);
+        let energy =
+            overflow_to_inadmissible(energy, &mut [g.as_mut_slice(), h.as_mut_slice()], || {
+                x.iter().all(finite_entries)
+            });
+        (energy, g, h)
     }
 }
 
@@ -183,7 +192,7 @@ impl Constraint<2, 6> for Distance {
     /// C and ∇C (zero for a collapsed edge, see the type's doc).
     fn constraint_gradient(&self, x: &[Vector3<f64>; 2]) -> (f64, SVector<f64, 6>) {
         let e = x[1] - x[0];
-        let l = e.norm();
+        let l = norm(&e);
         let mut g = SVector::zeros();
         if l > COLLAPSED * self.rest_length {
             let u = e / l;

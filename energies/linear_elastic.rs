@@ -7,7 +7,8 @@ use crate::prelude::*;
 /// ψ(F) = μ ε:ε + λ/2 tr²(ε),  P = 2μ ε + λ tr(ε) I,
 /// ∂P_ij/∂F_kl = μ(δᵢₖδⱼₗ + δᵢₗδⱼₖ) + λ δᵢⱼδₖₗ (constant).
 ///
-/// Not rotation invariant: only valid for small displacements.
+/// Not rotation invariant: only valid for small displacements. Where ψ or
+/// P overflows f64, ψ = +∞ and the derivatives are zero, as for every model.
 /// Reference: the lecture *Physics Based Animation* ("Linear Cauchy" strain); any continuum
 /// mechanics text, e.g. Sifakis & Barbič, *FEM Simulation of 3D Deformable
 /// Solids* (SIGGRAPH course, 2012), §3.
@@ -27,37 +28,43 @@ impl EnergyDensity for LinearElastic {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
         let eps = cauchy_strain(f);
         let tr = eps.trace();
-        norm_squared(&eps) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda)
+        let psi = norm_squared(&eps) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda);
+        overflow_to_infinity(psi, || finite_entries(f))
     }
 
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let eps = cauchy_strain(f);
-        eps * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * eps.trace())
+        let mut p =
+            eps * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * eps.trace());
+        overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
+        p
     }
 
     /// ψ and the closed-form P and tangent below, bundled (what elements
-    /// call).
+    /// call); +∞ with zero derivatives where ψ or P leaves f64.
     fn psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        (self.psi(f), self.first_piola(f), self.tangent(f))
+        let (mut p, mut a) = (self.first_piola(f), self.constant_tangent::<D, DD>());
+        let psi = overflow_to_inadmissible(
+            self.psi(f),
+            &mut [p.as_mut_slice(), a.as_mut_slice()],
+            || finite_entries(f),
+        );
+        (psi, p, a)
     }
 
+    /// The constant tangent (zero where ψ = +∞, as for every model).
     fn tangent<const D: usize, const DD: usize>(
         &self,
-        _f: &SMatrix<f64, D, D>,
+        f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let Lame { mu, lambda, .. } = self.lame;
-        let id = SMatrix::<f64, D, D>::identity();
-        let mut a = vec_outer::<D, DD>(&id, &id) * lambda;
-        for j in 0..D {
-            for i in 0..D {
-                a[(vec_index::<D>(i, j), vec_index::<D>(i, j))] += mu;
-                a[(vec_index::<D>(i, j), vec_index::<D>(j, i))] += mu;
-            }
+        if self.psi(f).is_finite() {
+            self.constant_tangent::<D, DD>()
+        } else {
+            SMatrix::zeros()
         }
-        a
     }
     /// The constant tangent's eigensystem in closed form: 2μ on symmetric
     /// deviatoric matrices (P_dev = (𝕀 + 𝕋)/2 − vec(I)vec(I)ᵀ/D), 0 on skew
@@ -65,9 +72,12 @@ impl EnergyDensity for LinearElastic {
     /// transpose map: the projection is f(2μ) P_dev + f(0) P_skew + f(Dλ + 2μ) P_vol.
     fn projected_tangent<const D: usize, const DD: usize>(
         &self,
-        _f: &SMatrix<f64, D, D>,
+        f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
+        if !self.psi(f).is_finite() {
+            return SMatrix::zeros();
+        }
         let Lame { mu, lambda, .. } = self.lame;
         let d = D as f64;
         let (dev, skew, vol) = (
@@ -82,6 +92,22 @@ impl EnergyDensity for LinearElastic {
                 let (ij, ji) = (vec_index::<D>(i, j), vec_index::<D>(j, i));
                 a[(ij, ij)] += 0.5 * (dev + skew);
                 a[(ij, ji)] += 0.5 * (dev - skew);
+            }
+        }
+        a
+    }
+}
+
+impl LinearElastic {
+    /// μ(δᵢₖδⱼₗ + δᵢₗδⱼₖ) + λ δᵢⱼδₖₗ.
+    fn constant_tangent<const D: usize, const DD: usize>(&self) -> SMatrix<f64, DD, DD> {
+        let Lame { mu, lambda, .. } = self.lame;
+        let id = SMatrix::<f64, D, D>::identity();
+        let mut a = vec_outer::<D, DD>(&id, &id) * lambda;
+        for j in 0..D {
+            for i in 0..D {
+                a[(vec_index::<D>(i, j), vec_index::<D>(i, j))] += mu;
+                a[(vec_index::<D>(i, j), vec_index::<D>(j, i))] += mu;
             }
         }
         a

@@ -12,6 +12,10 @@ use crate::prelude::*;
 ///
 /// Inverted or flat states (J ≤ 0) are inadmissible: ψ = +∞ there, and the
 /// closed-form P and tangent return zeros (as AD of the constant does).
+/// Scale-safe: ln J is a log of products ([`ln_det`]), so F = 10¹⁵⁰ I or
+/// 10⁻¹⁵⁰ I give finite ψ where the true value is finite; beyond f64 (I₁
+/// overflowing, or a stress or tangent entry past 10³⁰⁸) ψ = +∞ with zero
+/// derivatives, never NaN.
 /// Reference: the lecture *Physics Based Animation*; Bonet & Wood, *Nonlinear Continuum Mechanics
 /// for Finite Element Analysis* (2008), §6.4.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,33 +32,31 @@ impl NeoHookean {
 
 impl EnergyDensity for NeoHookean {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        let j = det(f);
-        if j <= 0.0 {
+        let Some(ln_j) = ln_det(f) else {
             return T::from(f64::INFINITY);
-        }
-        let ln_j = j.ln();
-        (first_invariant(f) - D as f64) * (0.5 * self.lame.mu) - ln_j * self.lame.mu
-            + ln_j * ln_j * (0.5 * self.lame.lambda)
+        };
+        let psi = (first_invariant(f) - D as f64) * (0.5 * self.lame.mu) - ln_j * self.lame.mu
+            + ln_j * ln_j * (0.5 * self.lame.lambda);
+        overflow_to_infinity(psi, || finite_entries(f))
     }
 
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        let j = det(f);
-        let Some(f_inv) = inverse(f).filter(|_| j > 0.0) else {
+        let Some((ln_j, g)) = ln_det(f).zip(inverse(f)) else {
             return SMatrix::zeros();
         };
         let Lame { mu, lambda, .. } = self.lame;
-        f * mu + f_inv.transpose() * (lambda * j.ln() - mu)
+        let mut p = f * mu + g.transpose() * (lambda * ln_j - mu);
+        overflow_to_inadmissible(self.psi_from(f, ln_j), &mut [p.as_mut_slice()], || {
+            finite_entries(f)
+        });
+        p
     }
 
     fn tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let j = det(f);
-        let Some(g) = inverse(f).filter(|_| j > 0.0) else {
-            return SMatrix::zeros();
-        };
-        self.tangent_from_inverse(&g, j.ln())
+        self.psi_stress_tangent(f).2
     }
 
     /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm.
@@ -62,16 +64,18 @@ impl EnergyDensity for NeoHookean {
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let j = det(f);
-        let Some(g) = inverse(f).filter(|_| j > 0.0) else {
+        let Some((ln_j, g)) = ln_det(f).zip(inverse(f)) else {
             return (f64::INFINITY, SMatrix::zeros(), SMatrix::zeros());
         };
         let Lame { mu, lambda, .. } = self.lame;
-        let ln_j = j.ln();
-        let psi =
-            (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
-        let p = f * mu + g.transpose() * (lambda * ln_j - mu);
-        (psi, p, self.tangent_from_inverse(&g, ln_j))
+        let mut p = f * mu + g.transpose() * (lambda * ln_j - mu);
+        let mut a: SMatrix<f64, DD, DD> = self.tangent_from_inverse(&g, ln_j);
+        let psi = overflow_to_inadmissible(
+            self.psi_from(f, ln_j),
+            &mut [p.as_mut_slice(), a.as_mut_slice()],
+            || finite_entries(f),
+        );
+        (psi, p, a)
     }
 
     /// Analytic eigensystem (Smith, De Goes, Kim 2019) with
@@ -83,12 +87,18 @@ impl EnergyDensity for NeoHookean {
         f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        if det(f) <= 0.0 {
+        if !self.psi(f).is_finite() {
             return SMatrix::zeros();
         }
         let Lame { mu, lambda, .. } = self.lame;
-        project_isotropic(self, f, projection, true, |s| {
-            let ln_j = (s[0] * s[1] * s[2]).ln();
+        let mut a: SMatrix<f64, DD, DD> = project_isotropic(self, f, projection, true, |s| {
+            // A log of products, summed where the product leaves f64.
+            let j = s[0] * s[1] * s[2];
+            let ln_j = if j.is_normal() {
+                j.ln()
+            } else {
+                s.iter().map(|v| v.ln()).sum()
+            };
             let c = mu - lambda * ln_j;
             let pair = |i: usize, j: usize| s[i] * s[j];
             StretchHessian {
@@ -108,11 +118,21 @@ impl EnergyDensity for NeoHookean {
                     mu - c / pair(i, j)
                 }),
             }
-        })
+        });
+        overflow_to_inadmissible(0.0, &mut [a.as_mut_slice()], || finite_entries(f));
+        a
     }
 }
 
 impl NeoHookean {
+    /// ψ from F and ln J (J > 0), exactly as [`EnergyDensity::psi`] for f64.
+    fn psi_from<const D: usize>(&self, f: &SMatrix<f64, D, D>, ln_j: f64) -> f64 {
+        let Lame { mu, lambda, .. } = self.lame;
+        let psi =
+            (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
+        overflow_to_infinity(psi, || finite_entries(f))
+    }
+
     /// ∂P/∂F from g = F⁻¹ and ln J (J > 0).
     fn tangent_from_inverse<const D: usize, const DD: usize>(
         &self,

@@ -132,28 +132,33 @@ fn set_pair(g: &mut SVector<f64, 6>, v: &Vector3<f64>) {
 impl Stencil<2, 6> for Spring {
     fn energy<T: Real>(&self, x: &[Vector3<T>; 2]) -> T {
         let e = x[1] - x[0];
-        let l2 = dot(&e, &e);
         let half_k = 0.5 * self.stiffness;
-        if self.rest_length == 0.0 {
-            return l2 * half_k;
-        }
-        if self.collapsed(l2.re().sqrt()) {
-            let c = l2.re().sqrt() - self.rest_length;
-            return T::from(half_k * c * c);
-        }
-        let c = l2.sqrt() - self.rest_length;
-        c * c * half_k
+        let energy = if self.rest_length == 0.0 {
+            dot(&e, &e) * half_k
+        } else {
+            let l = norm(&e);
+            if self.collapsed(l.re()) {
+                let c = l.re() - self.rest_length;
+                return T::from(half_k * c * c);
+            }
+            let c = l - self.rest_length;
+            c * c * half_k
+        };
+        overflow_to_infinity(energy, || x.iter().all(finite_entries))
     }
 
     fn gradient(&self, x: &[Vector3<f64>; 2]) -> SVector<f64, 6> {
         let e = x[1] - x[0];
-        let l = e.norm();
+        let l = norm(&e);
         let mut g = SVector::zeros();
         if self.rest_length == 0.0 {
             set_pair(&mut g, &(e * self.stiffness));
         } else if !self.collapsed(l) {
             set_pair(&mut g, &(e * (self.stiffness * (l - self.rest_length) / l)));
         }
+        overflow_to_inadmissible(self.energy(x), &mut [g.as_mut_slice()], || {
+            x.iter().all(finite_entries)
+        });
         g
     }
 
@@ -167,7 +172,7 @@ impl Stencil<2, 6> for Spring {
     ) -> (f64, SVector<f64, 6>, SMatrix<f64, 6, 6>) {
         let k = self.stiffness;
         let e = x[1] - x[0];
-        let l = e.norm();
+        let l = norm(&e);
         let c = l - self.rest_length;
         let energy = 0.5 * k * c * c;
         if self.collapsed(l) {
@@ -183,7 +188,7 @@ impl Stencil<2, 6> for Spring {
         };
         set_pair(&mut g, &(e * (k * t)));
         let b = Matrix3::from_fn(|i, j| w * e[i] * e[j] + if i == j { k * t } else { 0.0 });
-        let mut h = SMatrix::zeros();
+        let mut h = SMatrix::<f64, 6, 6>::zeros();
         for j in 0..3 {
             for i in 0..3 {
                 h[(i, j)] = b[(i, j)];
@@ -192,6 +197,10 @@ impl Stencil<2, 6> for Spring {
                 h[(i, j + 3)] = -b[(i, j)];
             }
         }
+        let energy =
+            overflow_to_inadmissible(energy, &mut [g.as_mut_slice(), h.as_mut_slice()], || {
+                x.iter().all(finite_entries)
+            });
         (energy, g, h)
     }
 }
@@ -211,7 +220,7 @@ impl Constraint<2, 6> for Spring {
     /// collapsed spring with L > 0).
     fn constraint_gradient(&self, x: &[Vector3<f64>; 2]) -> (f64, SVector<f64, 6>) {
         let e = x[1] - x[0];
-        let l = e.norm();
+        let l = norm(&e);
         let mut g = SVector::zeros();
         if l > COLLAPSED * self.rest_length && l > 0.0 {
             set_pair(&mut g, &(e / l));

@@ -14,6 +14,9 @@ use crate::prelude::*;
 /// P = μ'(1 − 1/(I₁+1)) F + λ'(J − α) cof F and
 /// ∂P/∂F = μ'(1 − 1/(I₁+1)) 𝕀 + 2μ'/(I₁+1)² F⊗F + λ' cof F ⊗ cof F + λ'(J − α) ∂²J/∂F².
 ///
+/// Beyond f64 (I₁ or (J − α)² overflowing, or a stress or tangent entry
+/// past 10³⁰⁸) ψ = +∞ with zero derivatives, never NaN.
+///
 /// Reference: Smith, de Goes, Kim, "Stable Neo-Hookean Flesh Simulation"
 /// (TOG 37(2), 2018), eq. (14) and §3.4.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,43 +78,42 @@ impl EnergyDensity for StableNeoHookean {
         let alpha = Self::alpha(D, mu, lambda);
         let dj = det(f) - alpha;
         let psi0 = 0.5 * lambda * (1.0 - alpha) * (1.0 - alpha) - 0.5 * mu * (D as f64 + 1.0).ln();
-        (i1 - D as f64) * (0.5 * mu) + dj * dj * (0.5 * lambda)
+        let psi = (i1 - D as f64) * (0.5 * mu) + dj * dj * (0.5 * lambda)
             - (i1 + 1.0).ln() * (0.5 * mu)
-            - psi0
+            - psi0;
+        overflow_to_infinity(psi, || finite_entries(f))
     }
 
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let (mu, lambda) = self.parameters(D);
         let i1 = first_invariant(f);
         let dj = det(f) - Self::alpha(D, mu, lambda);
-        f * (mu * (1.0 - 1.0 / (i1 + 1.0))) + cofactor(f) * (lambda * dj)
+        let mut p = f * (mu * (1.0 - 1.0 / (i1 + 1.0))) + cofactor(f) * (lambda * dj);
+        overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
+        p
     }
 
     /// ψ and the closed-form P and tangent below, bundled (what elements
-    /// call).
+    /// call); +∞ with zero derivatives where any of them leaves f64.
     fn psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        (self.psi(f), self.first_piola(f), self.tangent(f))
+        let (mut p, mut a): (_, SMatrix<f64, DD, DD>) =
+            (self.first_piola(f), self.tangent_unguarded(f));
+        let psi = overflow_to_inadmissible(
+            self.psi(f),
+            &mut [p.as_mut_slice(), a.as_mut_slice()],
+            || finite_entries(f),
+        );
+        (psi, p, a)
     }
 
     fn tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
-        let (mu, lambda) = self.parameters(D);
-        let i1 = first_invariant(f);
-        let dj = det(f) - Self::alpha(D, mu, lambda);
-        let cof = cofactor(f);
-        let mut a = vec_outer::<D, DD>(f, f) * (2.0 * mu / ((i1 + 1.0) * (i1 + 1.0)))
-            + vec_outer::<D, DD>(&cof, &cof) * lambda
-            + det_hessian::<D, DD>(f) * (lambda * dj);
-        let diag = mu * (1.0 - 1.0 / (i1 + 1.0));
-        for c in 0..DD {
-            a[(c, c)] += diag;
-        }
-        a
+        self.psi_stress_tangent(f).2
     }
     /// Analytic eigensystem on the rotation-variant SVD (σ₂ < 0 when
     /// inverted), with c = μ'(1 − 1/(I₁ + 1)), Jᵢ = ∂J/∂σᵢ: shear
@@ -122,9 +124,12 @@ impl EnergyDensity for StableNeoHookean {
         f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
+        if !self.psi(f).is_finite() {
+            return SMatrix::zeros();
+        }
         let (mu, lambda) = self.parameters(D);
         let alpha = Self::alpha(D, mu, lambda);
-        project_isotropic(self, f, projection, true, |s| {
+        let mut a: SMatrix<f64, DD, DD> = project_isotropic(self, f, projection, true, |s| {
             let i1 = s.norm_squared();
             let j = s[0] * s[1] * s[2];
             let c = mu * (1.0 - 1.0 / (i1 + 1.0));
@@ -145,6 +150,29 @@ impl EnergyDensity for StableNeoHookean {
                 shear: [(0, 1), (0, 2), (1, 2)].map(|(a, b)| c - dj * s[third(a, b)]),
                 rotation: [(0, 1), (0, 2), (1, 2)].map(|(a, b)| c + dj * s[third(a, b)]),
             }
-        })
+        });
+        overflow_to_inadmissible(0.0, &mut [a.as_mut_slice()], || finite_entries(f));
+        a
+    }
+}
+
+impl StableNeoHookean {
+    /// The closed-form ∂P/∂F (finite input gives finite or overflowed entries).
+    fn tangent_unguarded<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> SMatrix<f64, DD, DD> {
+        let (mu, lambda) = self.parameters(D);
+        let i1 = first_invariant(f);
+        let dj = det(f) - Self::alpha(D, mu, lambda);
+        let cof = cofactor(f);
+        let mut a = vec_outer::<D, DD>(f, f) * (2.0 * mu / ((i1 + 1.0) * (i1 + 1.0)))
+            + vec_outer::<D, DD>(&cof, &cof) * lambda
+            + det_hessian::<D, DD>(f) * (lambda * dj);
+        let diag = mu * (1.0 - 1.0 / (i1 + 1.0));
+        for c in 0..DD {
+            a[(c, c)] += diag;
+        }
+        a
     }
 }

@@ -8,6 +8,8 @@ use crate::prelude::*;
 /// ∂P_ij/∂F_kl = δᵢₖ S_lj + μ(F_il F_kj + (FFᵀ)ᵢₖ δⱼₗ) + λ F_ij F_kl.
 ///
 /// Rotation invariant but softens and collapses under strong compression.
+/// Beyond f64 (E:E overflowing, or a stress or tangent entry past 10³⁰⁸)
+/// ψ = +∞ with zero derivatives, never NaN.
 /// Reference: the lecture *Physics Based Animation*; Sifakis & Barbič (2012), §3.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StVK {
@@ -24,34 +26,14 @@ impl StVK {
         let e = green_strain(f);
         e * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * e.trace())
     }
-}
 
-impl EnergyDensity for StVK {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        let e = green_strain(f);
-        let tr = e.trace();
-        norm_squared(&e) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda)
-    }
-
-    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
-        f * self.second_piola(f)
-    }
-
-    /// ψ and the closed-form P and tangent below, bundled (what elements
-    /// call).
-    fn psi_stress_tangent<const D: usize, const DD: usize>(
+    /// The closed-form ∂P/∂F given S (unguarded).
+    fn tangent_from_stress<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        (self.psi(f), self.first_piola(f), self.tangent(f))
-    }
-
-    fn tangent<const D: usize, const DD: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
+        s: &SMatrix<f64, D, D>,
     ) -> SMatrix<f64, DD, DD> {
         let Lame { mu, lambda, .. } = self.lame;
-        let s = self.second_piola(f);
         let b = f * f.transpose();
         let mut a = vec_outer::<D, DD>(f, f) * lambda;
         for l in 0..D {
@@ -73,6 +55,44 @@ impl EnergyDensity for StVK {
         }
         a
     }
+}
+
+impl EnergyDensity for StVK {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let e = green_strain(f);
+        let tr = e.trace();
+        let psi = norm_squared(&e) * self.lame.mu + tr * tr * (0.5 * self.lame.lambda);
+        overflow_to_infinity(psi, || finite_entries(f))
+    }
+
+    fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+        let mut p = f * self.second_piola(f);
+        overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
+        p
+    }
+
+    /// ψ and the closed-form P and tangent below, bundled (what elements
+    /// call); +∞ with zero derivatives where any of them leaves f64.
+    fn psi_stress_tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+        let s = self.second_piola(f);
+        let (mut p, mut a): (_, SMatrix<f64, DD, DD>) = (f * s, self.tangent_from_stress(f, &s));
+        let psi = overflow_to_inadmissible(
+            self.psi(f),
+            &mut [p.as_mut_slice(), a.as_mut_slice()],
+            || finite_entries(f),
+        );
+        (psi, p, a)
+    }
+
+    fn tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> SMatrix<f64, DD, DD> {
+        self.psi_stress_tangent(f).2
+    }
     /// Analytic eigensystem with ψ̂ = μ/4 Σ(σᵢ² − 1)² + λ/8 (Σσ² − 3)²:
     /// shear μ(σᵢ² + σᵢσⱼ + σⱼ² − 1) + λ/2 (I₁ − 3), rotation
     /// μ(σᵢ² − σᵢσⱼ + σⱼ² − 1) + λ/2 (I₁ − 3), scaling
@@ -82,8 +102,11 @@ impl EnergyDensity for StVK {
         f: &SMatrix<f64, D, D>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
+        if !self.psi(f).is_finite() {
+            return SMatrix::zeros();
+        }
         let Lame { mu, lambda, .. } = self.lame;
-        project_isotropic(self, f, projection, false, |s| {
+        let mut a: SMatrix<f64, DD, DD> = project_isotropic(self, f, projection, false, |s| {
             let t = 0.5 * lambda * (s.norm_squared() - 3.0);
             StretchHessian {
                 scaling: Matrix3::from_fn(|a, b| {
@@ -99,6 +122,8 @@ impl EnergyDensity for StVK {
                 rotation: [(0, 1), (0, 2), (1, 2)]
                     .map(|(a, b)| mu * (s[a] * s[a] - s[a] * s[b] + s[b] * s[b] - 1.0) + t),
             }
-        })
+        });
+        overflow_to_inadmissible(0.0, &mut [a.as_mut_slice()], || finite_entries(f));
+        a
     }
 }

@@ -128,12 +128,19 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 impl Stencil<4, 12> for VolumePreservation {
     fn energy<T: Real>(&self, x: &[Vector3<T>; 4]) -> T {
         let c = self.constraint(x);
-        c * c * (0.5 * self.constraint_stiffness())
+        overflow_to_infinity(c * c * (0.5 * self.constraint_stiffness()), || {
+            x.iter().all(finite_entries)
+        })
     }
 
     fn gradient(&self, x: &[Vector3<f64>; 4]) -> SVector<f64, 12> {
         let (c, g) = self.constraint_gradient(x);
-        g * (self.constraint_stiffness() * c)
+        let kc = self.constraint_stiffness();
+        let mut g = g * (kc * c);
+        overflow_to_inadmissible(0.5 * kc * c * c, &mut [g.as_mut_slice()], || {
+            x.iter().all(finite_entries)
+        });
+        g
     }
 
     fn hessian(&self, x: &[Vector3<f64>; 4]) -> SMatrix<f64, 12, 12> {
@@ -185,7 +192,13 @@ impl Stencil<4, 12> for VolumePreservation {
         }
         let mut corner = h.fixed_view_mut::<3, 3>(0, 0);
         corner += total;
-        (0.5 * kc * c * c, gv * (kc * c), h)
+        let mut g = gv * (kc * c);
+        let energy = overflow_to_inadmissible(
+            0.5 * kc * c * c,
+            &mut [g.as_mut_slice(), h.as_mut_slice()],
+            || x.iter().all(finite_entries),
+        );
+        (energy, g, h)
     }
 }
 

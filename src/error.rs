@@ -94,6 +94,27 @@ impl Error {
     }
 }
 
+impl Error {
+    /// This error with `path` filled in if it is an [`Error::Io`] that
+    /// names no file yet (the writers take any `Write`; the `save_*`
+    /// functions that opened the file add its path this way). Other errors
+    /// are returned unchanged.
+    pub fn at_path(self, path: &Path) -> Self {
+        match self {
+            Error::Io {
+                path: None,
+                kind,
+                message,
+            } => Error::Io {
+                path: Some(path.to_path_buf()),
+                kind,
+                message,
+            },
+            other => other,
+        }
+    }
+}
+
 impl From<std::io::Error> for Error {
     fn from(e: std::io::Error) -> Self {
         Error::Io {

@@ -60,7 +60,10 @@
 //! ```
 
 use crate::density::EnergyDensity;
-use crate::math::{cofactor, det, AssertDim, AssertSquare};
+use crate::math::{
+    cofactor, det, finite_entries, overflow_to_inadmissible, overflow_to_infinity, AssertDim,
+    AssertSquare,
+};
 use crate::projection::{project_isotropic_tangent, project_symmetric, Projection, StretchHessian};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -252,15 +255,19 @@ fn add_i2_hessian<const D: usize, const DD: usize>(
 }
 
 impl<M: IsotropicDensity> EnergyDensity for M {
+    /// ψ̂ at the invariants of F; for finite F, +∞ rather than NaN where an
+    /// invariant or ψ̂ overflows ([`overflow_to_infinity`]).
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.psi_invariants(&Invariants::of(f))
+        overflow_to_infinity(self.psi_invariants(&Invariants::of(f)), || {
+            finite_entries(f)
+        })
     }
 
     /// P = Σₐ ψ̂ₐ ∂Iₐ/∂F (first derivatives of ψ̂ by AD).
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let inv = Invariants::of(f);
         let dim = inv.dim;
-        let (_, d) = num_dual::gradient(
+        let (psi, d) = num_dual::gradient(
             |x| {
                 self.psi_invariants(&Invariants {
                     i1: x[0],
@@ -271,7 +278,9 @@ impl<M: IsotropicDensity> EnergyDensity for M {
             },
             &Vector3::new(inv.i1, inv.i2, inv.j),
         );
-        combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d)
+        let mut p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
+        overflow_to_inadmissible(psi, &mut [p.as_mut_slice()], || finite_entries(f));
+        p
     }
 
     fn tangent<const D: usize, const DD: usize>(
@@ -288,7 +297,11 @@ impl<M: IsotropicDensity> EnergyDensity for M {
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
         let inv = Invariants::of(f);
-        chain_rule(f, &inv, invariant_derivatives(self, &inv))
+        let (psi, mut p, mut a) = chain_rule::<D, DD>(f, &inv, invariant_derivatives(self, &inv));
+        let psi = overflow_to_inadmissible(psi, &mut [p.as_mut_slice(), a.as_mut_slice()], || {
+            finite_entries(f)
+        });
+        (psi, p, a)
     }
 
     /// The analytic eigensystem in 3D (module documentation), sharing one
@@ -299,18 +312,24 @@ impl<M: IsotropicDensity> EnergyDensity for M {
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
         if D != 3 {
-            return project_symmetric(&self.tangent::<D, DD>(f), projection);
+            let mut a = project_symmetric(&self.tangent::<D, DD>(f), projection);
+            overflow_to_inadmissible(0.0, &mut [a.as_mut_slice()], || finite_entries(f));
+            return a;
         }
         let f3 = Matrix3::from_column_slice(f.as_slice());
         let inv = Invariants::of(&f3);
         let derivatives = invariant_derivatives(self, &inv);
-        let a = project_isotropic_tangent(
+        if !derivatives.0.is_finite() {
+            return SMatrix::zeros();
+        }
+        let mut a = project_isotropic_tangent(
             &f3,
             projection,
             true,
             |s| stretch_hessian(&derivatives, s),
             || chain_rule::<3, 9>(&f3, &inv, derivatives).2,
         );
+        overflow_to_inadmissible(0.0, &mut [a.as_mut_slice()], || finite_entries(f));
         SMatrix::from_column_slice(a.as_slice())
     }
 }

@@ -25,7 +25,9 @@ impl Lame {
     /// λ = νY / ((1 + ν)(1 − 2ν)),  μ = Y / (2(1 + ν)).
     ///
     /// Rejects Y ≤ 0, ν ≤ −1, ν ≥ 0.5 (incompressible: λ = ∞) and non-finite
-    /// values with [`Error::InvalidParameter`].
+    /// values with [`Error::InvalidParameter`], and so are valid inputs whose
+    /// λ or μ overflows or underflows (λ = ∞, μ = 0): the computed values pass
+    /// the checks of [`new`](Self::new), named `"young"`.
     ///
     /// ```
     /// let l = ergon::Lame::from_young_poisson(1e5, 0.25).unwrap();
@@ -54,9 +56,15 @@ impl Lame {
                 reason: "Poisson's ratio must lie in (-1, 0.5)",
             });
         }
-        Ok(Self {
-            mu: young / (2.0 * (1.0 + poisson)),
-            lambda: poisson * young / ((1.0 + poisson) * (1.0 - 2.0 * poisson)),
+        let mu = young / (2.0 * (1.0 + poisson));
+        let lambda = poisson * young / ((1.0 + poisson) * (1.0 - 2.0 * poisson));
+        // The inputs can be valid while the results are not: (1e308, 0.49)
+        // overflows λ, (5e-324, 0.3) underflows μ and λ to 0.
+        Self::new(mu, lambda).map_err(|_| Error::InvalidParameter {
+            name: "young",
+            value: young,
+            reason: "the Lame parameters it gives with this poisson overflow or underflow \
+                     (mu must be finite and > 0, lambda finite)",
         })
     }
 

@@ -52,15 +52,120 @@ pub fn cofactor<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> SMatrix<T, D, 
     }
 }
 
-/// Inverse F⁻¹ = cof(F)ᵀ / det F, or `None` when det F = 0 (or is not finite).
+/// Inverse F⁻¹ = cof(F)ᵀ / det F, or `None` when F is singular (or not
+/// finite).
+///
+/// Scale-safe: when det F overflows or underflows (entries near 10^±100 and
+/// beyond), F⁻¹ = (R F)⁻¹ R is computed from the row-equilibrated R F
+/// (R = diag of powers of two), so that F = 10⁻¹⁵⁰ I has the inverse
+/// 10¹⁵⁰ I instead of `None`. `None` when even that overflows.
 #[inline]
 pub fn inverse<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> Option<SMatrix<T, D, D>> {
     let j = det(f);
-    if j == 0.0 || !j.re().is_finite() {
+    if normal_value(j.re()) {
+        return Some(cofactor(f).transpose() * j.recip());
+    }
+    if j.re() == 0.0 && f.iter().all(|v| v.re() == 0.0) || !finite_entries(f) {
         return None;
     }
-    let inv_j = j.recip();
-    Some(cofactor(f).transpose() * inv_j)
+    let (g, k) = row_equilibrated(f);
+    let jg = det(&g);
+    if jg.re() == 0.0 || !jg.re().is_finite() {
+        return None;
+    }
+    // F⁻¹ = G⁻¹ R: column c of G⁻¹ times 2^k_c.
+    let mut inv = cofactor(&g).transpose() * jg.recip();
+    for (c, &kc) in k.iter().enumerate() {
+        for r in 0..D {
+            inv[(r, c)] = times_pow2(inv[(r, c)], kc);
+        }
+    }
+    finite_entries(&inv).then_some(inv)
+}
+
+/// ln det F for det F > 0, `None` for det F ≤ 0 (inverted or flat).
+///
+/// Scale-safe, as a log of products: where det F itself overflows or
+/// underflows, ln det F = ln det(R F) − Σ kᵢ ln 2 with the row-equilibrated
+/// R F (R = diag(2^kᵢ)), so that F = 10¹⁵⁰ I gives 3 ln 10¹⁵⁰ rather than
+/// ln ∞, and F = 10⁻¹⁵⁰ I is not mistaken for a flat state. Where det F
+/// is an ordinary number the result is exactly `det(f).ln()`. NaN entries
+/// give `Some(NaN)` (NaN in, NaN out).
+#[inline]
+pub fn ln_det<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> Option<T> {
+    let j = det(f);
+    let r = j.re();
+    if normal_value(r) {
+        return (r > 0.0).then(|| j.ln());
+    }
+    if r.is_nan() && !finite_entries(f) {
+        return Some(j);
+    }
+    if !finite_entries(f) || f.iter().all(|v| v.re() == 0.0) {
+        return None;
+    }
+    let (g, k) = row_equilibrated(f);
+    let jg = det(&g);
+    (jg.re() > 0.0)
+        .then(|| jg.ln() - k.iter().map(|&ki| ki as f64).sum::<f64>() * std::f64::consts::LN_2)
+}
+
+/// A finite, nonzero, non-subnormal number: where det and squared norms
+/// keep full precision and the plain formulas are used.
+#[inline]
+fn normal_value(x: f64) -> bool {
+    x.is_finite() && x.abs() >= f64::MIN_POSITIVE
+}
+
+/// `true` when every entry's real part is finite.
+#[inline]
+pub fn finite_entries<T: Real, const R: usize, const C: usize>(a: &SMatrix<T, R, C>) -> bool {
+    a.iter().all(|v| v.re().is_finite())
+}
+
+/// x · 2^k, exact (barring over- or underflow of the result; two factors,
+/// so that |k| up to 2046 stays in range).
+#[inline]
+pub fn times_pow2<T: Real>(x: T, k: i32) -> T {
+    x * 2f64.powi(k / 2) * 2f64.powi(k - k / 2)
+}
+
+/// The exponent k that brings the largest |real part| m of `values` into
+/// [1, 2) (2^k m ∈ [1, 2)) when m lies outside [10⁻⁶⁰, 10⁶⁰], and 0
+/// otherwise (also for m = 0 or non-finite m). Scale-invariant quantities
+/// (angles, polar rotations) computed from the values times 2^k then stay
+/// clear of over- and underflow, and ordinary inputs are left untouched.
+#[inline]
+pub fn rescale_exponent<'a, T: Real + 'a>(values: impl IntoIterator<Item = &'a T>) -> i32 {
+    let m = values.into_iter().fold(0.0f64, |m, v| m.max(v.re().abs()));
+    if m.is_finite() && m > 0.0 && !(1e-60..=1e60).contains(&m) {
+        unit_exponent(m)
+    } else {
+        0
+    }
+}
+
+/// The exponent k with 2^k m ∈ [1, 2), for finite m > 0.
+#[inline]
+fn unit_exponent(m: f64) -> i32 {
+    -(m.log2().floor() as i32)
+}
+
+/// G = R F with R = diag(2^kᵢ) scaling each row's largest entry into
+/// [1, 2) (zero rows are left alone), and the kᵢ.
+fn row_equilibrated<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> (SMatrix<T, D, D>, [i32; D]) {
+    let mut g = *f;
+    let mut k = [0; D];
+    for (i, ki) in k.iter_mut().enumerate() {
+        let m = (0..D).fold(0.0f64, |m, j| m.max(f[(i, j)].re().abs()));
+        if m > 0.0 {
+            *ki = unit_exponent(m);
+            for j in 0..D {
+                g[(i, j)] = times_pow2(f[(i, j)], *ki);
+            }
+        }
+    }
+    (g, k)
 }
 
 /// Frobenius inner product A : B = Σᵢⱼ AᵢⱼBᵢⱼ.
@@ -147,10 +252,62 @@ pub fn dot<T: Real, const D: usize>(u: &SVector<T, D>, v: &SVector<T, D>) -> T {
         .fold(T::zero(), |s, (x, y)| s + *x * *y)
 }
 
-/// Euclidean norm ‖u‖.
+/// Euclidean norm ‖u‖, hypot-style: where ‖u‖² would overflow or
+/// underflow (entries beyond about 10^±154), u is scaled by a power of two
+/// first, so ‖(10²⁰⁰, 0, 0)‖ = 10²⁰⁰, not ∞. Elsewhere it is exactly
+/// `dot(u, u).sqrt()`.
 #[inline]
 pub fn norm<T: Real, const D: usize>(u: &SVector<T, D>) -> T {
-    dot(u, u).sqrt()
+    let s = dot(u, u);
+    if normal_value(s.re()) || u.iter().all(|v| v.re() == 0.0) {
+        return s.sqrt();
+    }
+    let m = u.iter().fold(0.0f64, |m, v| m.max(v.re().abs()));
+    if !m.is_finite() {
+        return s.sqrt();
+    }
+    let k = unit_exponent(m);
+    let v = u.map(|x| times_pow2(x, k));
+    times_pow2(dot(&v, &v).sqrt(), -k)
+}
+
+/// ψ itself when its value is finite. Otherwise, when every input is finite
+/// (`inputs_finite`), the state lies beyond f64 (an overflow, or ∞ − ∞ made
+/// NaN) and the result is the constant +∞ (zero derivative parts), the
+/// inadmissible value a line search rejects; with a non-finite input ψ is
+/// returned unchanged (NaN in, NaN out).
+///
+/// Every built-in energy passes its value through this (or its closed-form
+/// twin [`overflow_to_inadmissible`]): for finite input, ψ is finite or +∞,
+/// never NaN.
+#[inline]
+pub fn overflow_to_infinity<T: Real>(psi: T, inputs_finite: impl FnOnce() -> bool) -> T {
+    if psi.re().is_finite() || !inputs_finite() {
+        psi
+    } else {
+        T::from(f64::INFINITY)
+    }
+}
+
+/// The closed-form twin of [`overflow_to_infinity`]: returns `psi` and
+/// leaves `derivatives` alone when ψ and every derivative entry are finite;
+/// otherwise, for finite inputs, returns +∞ and zeroes the derivatives (the
+/// documented convention where ψ = +∞; a stress or tangent beyond f64 makes
+/// the state inadmissible too). With a non-finite input nothing is changed.
+#[inline]
+pub fn overflow_to_inadmissible(
+    psi: f64,
+    derivatives: &mut [&mut [f64]],
+    inputs_finite: impl FnOnce() -> bool,
+) -> f64 {
+    let finite = psi.is_finite() && derivatives.iter().all(|d| d.iter().all(|v| v.is_finite()));
+    if finite || !inputs_finite() {
+        return psi;
+    }
+    for d in derivatives.iter_mut() {
+        d.fill(0.0);
+    }
+    f64::INFINITY
 }
 
 /// Rotation factor of the polar decomposition F = R S (R orthogonal, S
@@ -164,7 +321,14 @@ pub fn norm<T: Real, const D: usize>(u: &SVector<T, D>) -> T {
 /// orthogonal polar factor (det R = −1). Returns `None` for singular or
 /// non-finite F.
 pub fn polar_rotation<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> Option<SMatrix<T, D, D>> {
-    let mut x = *f;
+    // R(cF) = R(F) for c > 0: far from 1 in scale (where ‖X⁻¹‖²/‖X‖² would
+    // under- or overflow), start from F scaled by a power of two.
+    let k = rescale_exponent(f.iter());
+    let mut x = if k != 0 {
+        f.map(|v| times_pow2(v, k))
+    } else {
+        *f
+    };
     let mut scaling = true;
     let mut settled = 0;
     for _ in 0..60 {

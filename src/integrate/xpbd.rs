@@ -21,6 +21,12 @@
 //! energies and constraints, so the same values can be added to both).
 //! The loop order is deterministic (sets in insertion order, constraints in
 //! index order).
+//!
+//! Convergence is reported honestly: after the sweeps of each substep the
+//! residual of the XPBD equations, max |Cⱼ(x) + α̃ⱼ λⱼ|, is measured, and a
+//! step is `converged` when the largest over its substeps is within
+//! [`Xpbd::with_tolerance`] (default 10⁻⁶); [`Xpbd::last_residual`] gives
+//! the value.
 
 use crate::constraint::{Constraint, ConstraintKind};
 use crate::error::{Error, Result};
@@ -47,8 +53,14 @@ pub trait ConstraintSet: Send + Sync {
     fn reset(&mut self);
     /// One Gauss–Seidel sweep over the set, in index order, updating `x`
     /// in place; returns max |C| over the equality constraints before
-    /// projection (a convergence measure).
+    /// projection.
     fn project(&mut self, x: &mut [f64], inv_mass: &[f64], h: f64) -> f64;
+    /// The residual of the XPBD equations at `x` with the current
+    /// multipliers, for substep length `h`: max over the set of
+    /// |Cⱼ(x) + α̃ⱼ λⱼ| (α̃ = αⱼ/h²) for equality constraints and of the
+    /// violation max(0, −Cⱼ(x)) for inequality ones; +∞ when a constraint
+    /// is not finite at `x`. 0 for an empty set.
+    fn residual(&self, x: &[f64], h: f64) -> f64;
 }
 
 /// Constraints of one type `C` with `N` vertex indices each, and their
@@ -127,6 +139,23 @@ impl<C: Constraint<N, K>, const N: usize, const K: usize> ConstraintSet for Cons
 
     fn reset(&mut self) {
         self.lambda.iter_mut().for_each(|l| *l = 0.0);
+    }
+
+    fn residual(&self, x: &[f64], h: f64) -> f64 {
+        let mut residual = 0.0f64;
+        for ((idx, c), lambda) in self.indices.iter().zip(&self.constraints).zip(&self.lambda) {
+            let p: [Vector3<f64>; N] = gather_vertices(x, idx);
+            let value = c.constraint(&p);
+            let r = match c.kind() {
+                ConstraintKind::Inequality => (-value).max(0.0),
+                ConstraintKind::Equality => (value + c.compliance() / (h * h) * lambda).abs(),
+            };
+            if !r.is_finite() {
+                return f64::INFINITY;
+            }
+            residual = residual.max(r);
+        }
+        residual
     }
 
     fn project(&mut self, x: &mut [f64], inv_mass: &[f64], h: f64) -> f64 {
@@ -208,6 +237,7 @@ pub struct Xpbd {
     accel: Vec<f64>,
     inv_mass: Vec<f64>,
     residual: f64,
+    tolerance: f64,
 }
 
 impl std::fmt::Debug for Xpbd {
@@ -242,7 +272,31 @@ impl Xpbd {
             accel: Vec::new(),
             inv_mass: Vec::new(),
             residual: 0.0,
+            tolerance: Self::DEFAULT_TOLERANCE,
         }
+    }
+
+    /// The default [`tolerance`](Self::with_tolerance), 10⁻⁶.
+    pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+
+    /// The same integrator with convergence tolerance `tolerance` on the
+    /// residual of the XPBD equations ([`last_residual`](Self::last_residual),
+    /// in the constraints' own units: length for distances, radians for
+    /// angles): a step reports `converged` only when every substep ends with
+    /// a residual ≤ `tolerance`. XPBD takes the step either way (its
+    /// iteration count is fixed), so an unconverged step is a warning about
+    /// accuracy, not an error.
+    ///
+    /// Errors: [`Error::InvalidParameter`] (`"tolerance"`) unless
+    /// `tolerance` is finite and > 0.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Result<Self> {
+        self.tolerance = crate::error::positive_parameter("tolerance", tolerance)?;
+        Ok(self)
+    }
+
+    /// The convergence tolerance (see [`with_tolerance`](Self::with_tolerance)).
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
     }
 
     /// Adds constraints of one type: `constraints[e]` acts on vertices
@@ -262,8 +316,10 @@ impl Xpbd {
         self.sets.push(set);
     }
 
-    /// Max |C| over the equality constraints at the start of the last sweep
-    /// of the last substep.
+    /// The residual of the last step: the largest, over its substeps, of
+    /// the XPBD residual after the substep's last sweep (see
+    /// [`ConstraintSet::residual`]). The step's `converged` is
+    /// `last_residual() <= tolerance()`.
     pub fn last_residual(&self) -> f64 {
         self.residual
     }
@@ -298,6 +354,7 @@ impl Integrator for Xpbd {
             buffer.extend_from_slice(source);
         }
         let (x, v) = (&mut self.x, &mut self.v);
+        let mut step_residual = 0.0f64;
         for s in 0..self.substeps {
             self.x_prev.clear();
             self.x_prev.extend_from_slice(x);
@@ -314,11 +371,12 @@ impl Integrator for Xpbd {
                 set.reset();
             }
             for _ in 0..self.iterations {
-                let mut residual = 0.0f64;
                 for set in &mut self.sets {
-                    residual = residual.max(set.project(x, &self.inv_mass, hs));
+                    set.project(x, &self.inv_mass, hs);
                 }
-                self.residual = residual;
+            }
+            for set in &self.sets {
+                step_residual = step_residual.max(set.residual(x, hs));
             }
             for d in 0..n {
                 v[d] = (x[d] - self.x_prev[d]) / hs;
@@ -329,6 +387,7 @@ impl Integrator for Xpbd {
                 "state after an XPBD step of h = {h:e}"
             )));
         }
+        self.residual = step_residual;
         let (xs, vs) = system.state_mut();
         xs.copy_from_slice(&self.x);
         vs.copy_from_slice(&self.v);
@@ -337,7 +396,7 @@ impl Integrator for Xpbd {
         Ok(StepReport {
             time,
             h,
-            converged: true,
+            converged: step_residual <= self.tolerance,
             newton: None,
         })
     }

@@ -489,7 +489,40 @@ impl Default for Pcg {
 }
 
 impl Pcg {
-    /// CG with relative tolerance `tolerance` and at most `max_iterations`.
+    /// CG with relative tolerance `tolerance` and at most `max_iterations`,
+    /// checked: the settings [`solve`](LinearSolver::solve) would reject
+    /// are rejected here already.
+    ///
+    /// Errors: [`Error::InvalidParameter`] (`"tolerance"` unless finite and
+    /// ≥ 0, `"max_iterations"` if 0).
+    pub fn try_new(tolerance: f64, max_iterations: usize) -> Result<Self> {
+        let pcg = Self::new(tolerance, max_iterations);
+        pcg.validate()?;
+        Ok(pcg)
+    }
+
+    /// The settings check of [`try_new`](Self::try_new), run by every solve
+    /// (the fields are public).
+    fn validate(&self) -> Result<()> {
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "tolerance",
+                value: self.tolerance,
+                reason: "the PCG tolerance must be finite and >= 0",
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidParameter {
+                name: "max_iterations",
+                value: 0.0,
+                reason: "PCG needs at least one iteration",
+            });
+        }
+        Ok(())
+    }
+
+    /// CG with relative tolerance `tolerance` and at most `max_iterations`
+    /// (unchecked until the first solve; see [`try_new`](Self::try_new)).
     pub fn new(tolerance: f64, max_iterations: usize) -> Self {
         Self {
             tolerance,
@@ -542,6 +575,7 @@ impl LinearSolver for Pcg {
         x: &mut [f64],
     ) -> Result<LinearSolveInfo> {
         let start = Instant::now();
+        self.validate()?;
         let n = a.nrows();
         if b.len() != n || x.len() != n || a.ncols() != n {
             return Err(Error::SizeMismatch {

@@ -15,6 +15,7 @@
 //! (Smith, De Goes, Kim 2019), used by the built-in materials.
 
 use crate::density::EnergyDensity;
+use crate::error::{Error, Result};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// How element Hessians are made positive semi-definite before assembly.
@@ -43,6 +44,24 @@ pub enum Projection {
 }
 
 impl Projection {
+    /// Checks the parameter: `Clamp(ε)` needs a finite ε ≥ 0 (a NaN ε would
+    /// clamp nothing, a negative one would let indefinite blocks through).
+    /// Solvers call this where the projection enters (Newton's settings).
+    ///
+    /// Errors: [`Error::InvalidParameter`] (`"projection.clamp"`).
+    pub fn validate(self) -> Result<Self> {
+        match self {
+            Projection::Clamp(eps) if !(eps.is_finite() && eps >= 0.0) => {
+                Err(Error::InvalidParameter {
+                    name: "projection.clamp",
+                    value: eps,
+                    reason: "the clamp floor must be finite and >= 0",
+                })
+            }
+            _ => Ok(self),
+        }
+    }
+
     /// f(λ) of the table above.
     #[inline]
     pub fn apply(self, lambda: f64) -> f64 {
@@ -92,13 +111,36 @@ pub fn project_symmetric<const K: usize>(
     if gershgorin_above(h, projection.floor()) {
         return *h;
     }
+    // Far from unit scale (entries beyond 10^±60, whose squares inside the
+    // eigensolver would overflow or underflow), project 2^k H with the floor
+    // scaled alike and scale back: every projection commutes with c > 0.
+    let k = crate::math::rescale_exponent(h.iter());
+    if k != 0 {
+        let scaled = match projection {
+            Projection::Clamp(eps) => Projection::Clamp(crate::math::times_pow2(eps, k)),
+            other => other,
+        };
+        let p = project_symmetric(&h.map(|v| crate::math::times_pow2(v, k)), scaled);
+        return p.map(|v| crate::math::times_pow2(v, -k));
+    }
     macro_rules! dispatch {
         ($($n:literal),*) => {
             $(if K == $n {
                 let m = SMatrix::<f64, $n, $n>::from_column_slice(h.as_slice());
                 let e = m.symmetric_eigen();
                 let p = rebuild(&e.eigenvectors, &e.eigenvalues, projection);
-                return SMatrix::<f64, K, K>::from_column_slice(p.as_slice());
+                let p = SMatrix::<f64, K, K>::from_column_slice(p.as_slice());
+                if p.iter().all(|v| v.is_finite()) {
+                    return p;
+                }
+                // A finite block with entries over hundreds of orders of
+                // magnitude can make the QR eigensolver produce NaN
+                // (underflowing rotations): entries below 2⁻¹²⁰ of the
+                // largest are far below its rounding, so drop them and use
+                // the Jacobi iteration instead.
+                let cut = h.amax() * 2f64.powi(-120);
+                let (q, lambda) = jacobi_eigen(&h.map(|v| if v.abs() < cut { 0.0 } else { v }));
+                return rebuild(&q, &lambda, projection);
             })*
         };
     }

@@ -27,7 +27,9 @@ mod parse;
 mod tetgen;
 mod vtk;
 
-pub use generate::{tet_box, tri_grid, tri_rectangle};
+pub use generate::{
+    tet_box, tri_grid, tri_rectangle, try_tet_box, try_tri_grid, try_tri_rectangle,
+};
 pub use msh::{parse_msh, read_msh, save_msh, write_msh, Msh, MshVersion};
 pub use obj::{parse_obj, read_obj, save_obj, write_obj, Surface};
 pub use parse::{Format, ParseError, ParseErrorKind};

@@ -708,7 +708,7 @@ pub fn save_msh(
 ) -> Result<()> {
     let path = path.as_ref();
     let file = std::fs::File::create(path).map_err(|e| crate::Error::io(path, &e))?;
-    write_msh(file, vertices, tets, triangles, version)
+    write_msh(file, vertices, tets, triangles, version).map_err(|e| e.at_path(path))
 }
 
 fn write_v2(

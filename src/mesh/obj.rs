@@ -205,7 +205,7 @@ pub fn save_obj(
 ) -> Result<()> {
     let path = path.as_ref();
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, &e))?;
-    write_obj(file, vertices, triangles)
+    write_obj(file, vertices, triangles).map_err(|e| e.at_path(path))
 }
 
 fn write_obj_unchecked<'a, W: Write>(
@@ -306,7 +306,7 @@ impl Surface {
     pub fn save_obj(&self, path: impl AsRef<Path>, positions: &[Vector3<f64>]) -> Result<()> {
         let path = path.as_ref();
         let file = std::fs::File::create(path).map_err(|e| Error::io(path, &e))?;
-        self.write_obj(file, positions)
+        self.write_obj(file, positions).map_err(|e| e.at_path(path))
     }
 
     fn check(&self, positions: &[Vector3<f64>]) -> Result<()> {

@@ -262,19 +262,27 @@ pub fn read_tetgen(base: impl AsRef<Path>) -> Result<TetMesh> {
 pub fn write_tetgen<N: Write, E: Write>(node: N, ele: E, mesh: &TetMesh) -> Result<()> {
     check_positions(&mesh.vertices)?;
     check_indices(&mesh.tets, mesh.vertices.len(), "tetrahedron")?;
+    write_node(node, mesh)?;
+    write_ele(ele, mesh)?;
+    Ok(())
+}
+
+fn write_node(node: impl Write, mesh: &TetMesh) -> std::io::Result<()> {
     let mut node = std::io::BufWriter::new(node);
     writeln!(node, "{} 3 0 0", mesh.vertices.len())?;
     for (i, p) in mesh.vertices.iter().enumerate() {
         writeln!(node, "{i} {:?} {:?} {:?}", p.x, p.y, p.z)?;
     }
-    node.flush()?;
+    node.flush()
+}
+
+fn write_ele(ele: impl Write, mesh: &TetMesh) -> std::io::Result<()> {
     let mut ele = std::io::BufWriter::new(ele);
     writeln!(ele, "{} 4 0", mesh.tets.len())?;
     for (i, [a, b, c, d]) in mesh.tets.iter().enumerate() {
         writeln!(ele, "{i} {a} {b} {c} {d}")?;
     }
-    ele.flush()?;
-    Ok(())
+    ele.flush()
 }
 
 /// Writes `<base>.node` and `<base>.ele`; see [`write_tetgen`].
@@ -287,9 +295,12 @@ pub fn save_tetgen(base: impl AsRef<Path>, mesh: &TetMesh) -> Result<()> {
         with_ext(base.as_ref(), "node"),
         with_ext(base.as_ref(), "ele"),
     );
+    check_positions(&mesh.vertices)?;
+    check_indices(&mesh.tets, mesh.vertices.len(), "tetrahedron")?;
     let node = std::fs::File::create(&node_path).map_err(|e| crate::Error::io(&node_path, &e))?;
+    write_node(node, mesh).map_err(|e| crate::Error::io(&node_path, &e))?;
     let ele = std::fs::File::create(&ele_path).map_err(|e| crate::Error::io(&ele_path, &e))?;
-    write_tetgen(node, ele, mesh)
+    write_ele(ele, mesh).map_err(|e| crate::Error::io(&ele_path, &e))
 }
 
 #[cfg(test)]

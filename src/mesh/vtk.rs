@@ -370,7 +370,7 @@ pub fn save_vtu<P: VtkPoint, C: VtkCell>(
 ) -> Result<()> {
     let path = path.as_ref();
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, &e))?;
-    write_vtu(file, points, cells, point_data, cell_data)
+    write_vtu(file, points, cells, point_data, cell_data).map_err(|e| e.at_path(path))
 }
 
 /// Writes a ParaView collection (`.pvd`): the animation made of the
@@ -417,7 +417,7 @@ pub fn write_pvd<W: Write, F: AsRef<Path>>(w: W, frames: &[(f64, F)]) -> Result<
 pub fn save_pvd<F: AsRef<Path>>(path: impl AsRef<Path>, frames: &[(f64, F)]) -> Result<()> {
     let path = path.as_ref();
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, &e))?;
-    write_pvd(file, frames)
+    write_pvd(file, frames).map_err(|e| e.at_path(path))
 }
 
 /// An animation on disk: frames `<stem>_000000.vtu`, `<stem>_000001.vtu`,

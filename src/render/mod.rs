@@ -123,9 +123,26 @@ impl Canvas {
     }
 
     /// The color of pixel (x, y), y counted from the top.
+    ///
+    /// # Panics
+    /// If x ≥ width or y ≥ height (never a silently wrapped neighbour);
+    /// [`get_pixel`](Self::get_pixel) is the checked twin.
     pub fn pixel(&self, x: usize, y: usize) -> [u8; 3] {
+        self.get_pixel(x, y).unwrap_or_else(|| {
+            panic!(
+                "pixel ({x}, {y}) outside the {} x {} canvas",
+                self.width, self.height
+            )
+        })
+    }
+
+    /// The color of pixel (x, y), or `None` outside the canvas.
+    pub fn get_pixel(&self, x: usize, y: usize) -> Option<[u8; 3]> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
         let i = 3 * (y * self.width + x);
-        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+        Some([self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]])
     }
 
     /// Draws triangles with flat two-sided Lambert shading in `color`
@@ -244,7 +261,11 @@ impl Canvas {
             std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
         }
         let file = std::fs::File::create(path).map_err(|e| Error::io(path, &e))?;
-        self.write_png(std::io::BufWriter::new(file))
+        // Flushed explicitly: a BufWriter dropped with data still buffered
+        // would lose a write error (a full disk) silently.
+        let mut w = std::io::BufWriter::new(file);
+        self.write_png(&mut w).map_err(|e| e.at_path(path))?;
+        w.flush().map_err(|e| Error::io(path, &e))
     }
 }
 

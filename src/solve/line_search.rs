@@ -1,5 +1,7 @@
 //! Backtracking (Armijo) line search that also backs off from +∞ and NaN.
 
+use crate::error::{Error, Result};
+
 /// Backtracking line search on φ(α) = e(x + α d).
 ///
 /// Starting from α₀ = min(1, `max_step` / ‖d‖∞), α is multiplied by
@@ -32,6 +34,38 @@ impl Default for LineSearch {
             max_backtracks: 40,
             max_step: f64::INFINITY,
         }
+    }
+}
+
+impl LineSearch {
+    /// Checks the settings: `armijo` and `shrink` in (0, 1), `max_step` > 0
+    /// (∞ allowed: no cap), `max_backtracks` anything. Newton calls this
+    /// before every solve, so bad settings fail up front instead of as a
+    /// line search that never accepts (or always does).
+    ///
+    /// Errors: [`Error::InvalidParameter`] naming the field
+    /// (`"line_search.shrink"`, ...).
+    pub fn validate(&self) -> Result<()> {
+        for (name, value) in [
+            ("line_search.armijo", self.armijo),
+            ("line_search.shrink", self.shrink),
+        ] {
+            if !(value > 0.0 && value < 1.0) {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value,
+                    reason: "must lie in (0, 1)",
+                });
+            }
+        }
+        if !(self.max_step > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "line_search.max_step",
+                value: self.max_step,
+                reason: "must be > 0 (infinity for no cap)",
+            });
+        }
+        Ok(())
     }
 }
 

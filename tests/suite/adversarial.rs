@@ -1,0 +1,659 @@
+//! Adversarial inputs (issue 12): every bad input a clear typed error or a
+//! documented outcome, never a panic, never a NaN.
+//!
+//! - Energies at extreme but finite inputs: a proptest over entries of
+//!   magnitude 10⁻¹⁵⁰ … 10¹⁵⁰ for every built-in density and stencil (ψ/E
+//!   finite or +∞, never NaN; derivatives finite, zero where ψ = +∞;
+//!   `psi` and `psi_stress_tangent` agree), and a table of the issue's cases
+//!   with their exact values.
+//! - Parameters that overflow or underflow in `Lame::from_young_poisson`.
+
+use ergon::energies::{
+    Anchor, Arap, Area, Corotated, DihedralBending, Distance, HalfSpaceBarrier, LinearElastic,
+    MooneyRivlin, NeoHookean, Spring, StVK, StableNeoHookean, VolumePreservation,
+};
+use ergon::prelude::*;
+use proptest::prelude::*;
+
+// ---------------------------------------------------------------------------
+// Energies: the rule for finite input
+// ---------------------------------------------------------------------------
+
+fn lame() -> Lame {
+    Lame::from_young_poisson(1e5, 0.3).unwrap()
+}
+
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn all_zero(v: &[f64]) -> bool {
+    v.iter().all(|&x| x == 0.0)
+}
+
+/// Checks the NaN rule for one density at one F; returns a description of
+/// the first violation.
+fn density_rule<M: EnergyDensity, const D: usize, const DD: usize>(
+    name: &str,
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+) -> Result<(), String> {
+    let at = || format!("{name} at F = {f:?}");
+    let psi = m.psi(f);
+    if psi.is_nan() || psi == f64::NEG_INFINITY {
+        return Err(format!("psi = {psi} {}", at()));
+    }
+    let (psi_c, p, a) = m.psi_stress_tangent::<D, DD>(f);
+    if psi_c.is_nan() || psi_c == f64::NEG_INFINITY {
+        return Err(format!("psi_stress_tangent psi = {psi_c} {}", at()));
+    }
+    if !all_finite(p.as_slice()) || !all_finite(a.as_slice()) {
+        return Err(format!("non-finite P or tangent {}", at()));
+    }
+    if psi_c.is_finite() {
+        // psi_stress_tangent is finite only where psi is, with the same value.
+        let scale = psi.abs().max(1e-300);
+        if !((psi - psi_c).abs() <= 1e-12 * scale) {
+            return Err(format!(
+                "psi = {psi} but psi_stress_tangent = {psi_c} {}",
+                at()
+            ));
+        }
+    } else if !all_zero(p.as_slice()) || !all_zero(a.as_slice()) {
+        return Err(format!("psi = +inf with nonzero derivatives {}", at()));
+    }
+    if psi == f64::INFINITY && psi_c.is_finite() {
+        return Err(format!(
+            "psi = +inf but psi_stress_tangent = {psi_c} {}",
+            at()
+        ));
+    }
+    let p1 = m.first_piola(f);
+    let a1: SMatrix<f64, DD, DD> = m.tangent(f);
+    if !all_finite(p1.as_slice()) || !all_finite(a1.as_slice()) {
+        return Err(format!("non-finite first_piola or tangent {}", at()));
+    }
+    if psi == f64::INFINITY && (!all_zero(p1.as_slice()) || !all_zero(a1.as_slice())) {
+        return Err(format!(
+            "first_piola/tangent nonzero where psi = +inf {}",
+            at()
+        ));
+    }
+    for projection in [Projection::Abs, Projection::Clamp(0.0)] {
+        let h: SMatrix<f64, DD, DD> = m.projected_tangent(f, projection);
+        if !all_finite(h.as_slice()) {
+            return Err(format!(
+                "non-finite projected tangent ({projection:?}) {}",
+                at()
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn every_density<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) -> Result<(), String> {
+    let l = lame();
+    density_rule::<_, D, DD>("NeoHookean", &NeoHookean::new(l), f)?;
+    density_rule::<_, D, DD>("StableNeoHookean", &StableNeoHookean::new(l).unwrap(), f)?;
+    density_rule::<_, D, DD>("StVK", &StVK::new(l), f)?;
+    density_rule::<_, D, DD>("Corotated", &Corotated::new(l), f)?;
+    density_rule::<_, D, DD>("Arap", &Arap::new(l), f)?;
+    density_rule::<_, D, DD>("LinearElastic", &LinearElastic::new(l), f)?;
+    density_rule::<_, D, DD>("MooneyRivlin", &MooneyRivlin::from_lame(l, 0.3).unwrap(), f)?;
+    Ok(())
+}
+
+/// Checks the NaN rule for one stencil at one configuration.
+fn stencil_rule<S: Stencil<N, K>, const N: usize, const K: usize>(
+    name: &str,
+    s: &S,
+    x: &[Vector3<f64>; N],
+) -> Result<(), String> {
+    let at = || format!("{name} at x = {x:?}");
+    let e = s.energy(x);
+    if e.is_nan() || e == f64::NEG_INFINITY {
+        return Err(format!("E = {e} {}", at()));
+    }
+    let (e_c, g, h) = s.energy_gradient_hessian(x);
+    if e_c.is_nan() || !all_finite(g.as_slice()) || !all_finite(h.as_slice()) {
+        return Err(format!(
+            "energy_gradient_hessian: E = {e_c}, non-finite derivatives {}",
+            at()
+        ));
+    }
+    if e_c.is_finite() {
+        if !((e - e_c).abs() <= 1e-12 * e.abs().max(1e-300)) {
+            return Err(format!(
+                "E = {e} but energy_gradient_hessian = {e_c} {}",
+                at()
+            ));
+        }
+    } else if !all_zero(g.as_slice()) || !all_zero(h.as_slice()) {
+        return Err(format!("E = +inf with nonzero derivatives {}", at()));
+    }
+    if e == f64::INFINITY && e_c.is_finite() {
+        return Err(format!(
+            "E = +inf but energy_gradient_hessian = {e_c} {}",
+            at()
+        ));
+    }
+    let g1 = s.gradient(x);
+    if !all_finite(g1.as_slice()) || (e == f64::INFINITY && !all_zero(g1.as_slice())) {
+        return Err(format!("gradient {g1:?} {}", at()));
+    }
+    let hp = s.projected_hessian(x, Projection::Abs);
+    if !all_finite(hp.as_slice()) {
+        return Err(format!("non-finite projected Hessian {}", at()));
+    }
+    Ok(())
+}
+
+fn every_stencil(x: &[Vector3<f64>; 4]) -> Result<(), String> {
+    let rest = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.0, 1.0, 0.0),
+        Vector3::new(0.2, -0.8, 0.3),
+    ];
+    let two = [x[0], x[1]];
+    let three = [x[0], x[1], x[2]];
+    stencil_rule(
+        "Distance",
+        &Distance::new(&[rest[0], rest[1]]).unwrap(),
+        &two,
+    )?;
+    stencil_rule("Spring", &Spring::new(&[rest[0], rest[1]]).unwrap(), &two)?;
+    stencil_rule("Spring(L = 0)", &Spring::default(), &two)?;
+    stencil_rule(
+        "Area",
+        &Area::new(&[rest[0], rest[1], rest[2]]).unwrap(),
+        &three,
+    )?;
+    stencil_rule("DihedralBending", &DihedralBending::new(&rest).unwrap(), x)?;
+    stencil_rule(
+        "VolumePreservation",
+        &VolumePreservation::new(&rest).unwrap(),
+        x,
+    )?;
+    stencil_rule(
+        "Anchor",
+        &Anchor::new(Vector3::new(0.5, 0.5, 0.5)).unwrap(),
+        &[x[0]],
+    )?;
+    stencil_rule(
+        "HalfSpaceBarrier",
+        &HalfSpaceBarrier::new(Vector3::z(), -1.0, 0.5).unwrap(),
+        &[x[0]],
+    )?;
+    Ok(())
+}
+
+/// ±10^e with e uniform in [−150, 150] (and some exact zeros and ones).
+fn extreme() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        8 => (-150.0..150.0f64, any::<bool>()).prop_map(|(e, neg)| {
+            let v = 10f64.powf(e);
+            if neg { -v } else { v }
+        }),
+        1 => Just(0.0),
+        1 => Just(1.0),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn densities_never_nan_3d(v in proptest::collection::vec(extreme(), 9)) {
+        let f = Matrix3::from_column_slice(&v);
+        prop_assert!(every_density::<3, 9>(&f).is_ok(), "{}", every_density::<3, 9>(&f).unwrap_err());
+    }
+
+    #[test]
+    fn densities_never_nan_2d(v in proptest::collection::vec(extreme(), 4)) {
+        let f = Matrix2::from_column_slice(&v);
+        prop_assert!(every_density::<2, 4>(&f).is_ok(), "{}", every_density::<2, 4>(&f).unwrap_err());
+    }
+
+    /// A scaled, rotated identity plus noise: F near c·Q for c over the
+    /// whole range, where the true ψ is finite far more often.
+    #[test]
+    fn densities_never_nan_scaled_rotations(
+        scale in extreme(),
+        angle in -3.0..3.0f64,
+        noise in proptest::collection::vec(-0.3..0.3f64, 9),
+    ) {
+        let q = *nalgebra::Rotation3::from_euler_angles(angle, 0.5 * angle, -angle).matrix();
+        let f = (q + Matrix3::from_column_slice(&noise)) * scale.abs();
+        prop_assert!(every_density::<3, 9>(&f).is_ok(), "{}", every_density::<3, 9>(&f).unwrap_err());
+    }
+
+    #[test]
+    fn stencils_never_nan(v in proptest::collection::vec(extreme(), 12)) {
+        let x: [Vector3<f64>; 4] = std::array::from_fn(|a| Vector3::new(v[3 * a], v[3 * a + 1], v[3 * a + 2]));
+        prop_assert!(every_stencil(&x).is_ok(), "{}", every_stencil(&x).unwrap_err());
+    }
+
+    /// A unit-scale configuration scaled by 10^e: scale-invariant parts
+    /// (the hinge angle) stay exact.
+    #[test]
+    fn stencils_never_nan_scaled(
+        scale in extreme(),
+        v in proptest::collection::vec(-1.0..1.0f64, 12),
+    ) {
+        let x: [Vector3<f64>; 4] = std::array::from_fn(|a| Vector3::new(v[3 * a], v[3 * a + 1], v[3 * a + 2]) * scale);
+        prop_assert!(every_stencil(&x).is_ok(), "{}", every_stencil(&x).unwrap_err());
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Energies: the issue's cases, with their values
+// ---------------------------------------------------------------------------
+
+fn diag(a: f64, b: f64, c: f64) -> Matrix3<f64> {
+    Matrix3::from_diagonal(&Vector3::new(a, b, c))
+}
+
+/// ψ, P and the tangent of psi_stress_tangent are (+∞, 0, 0) and psi agrees.
+fn assert_inadmissible<M: EnergyDensity>(name: &str, m: &M, f: &Matrix3<f64>) {
+    assert_eq!(m.psi(f), f64::INFINITY, "{name}: psi at {f:?}");
+    let (psi, p, a) = m.psi_stress_tangent::<3, 9>(f);
+    assert_eq!(psi, f64::INFINITY, "{name}: psi_stress_tangent at {f:?}");
+    assert!(
+        all_zero(p.as_slice()) && all_zero(a.as_slice()),
+        "{name}: derivatives at {f:?}"
+    );
+    assert!(
+        all_zero(m.first_piola(f).as_slice()),
+        "{name}: first_piola at {f:?}"
+    );
+}
+
+/// ψ is finite and equals `expected` to 1e-12 (relative), in both paths.
+fn assert_value<M: EnergyDensity>(name: &str, m: &M, f: &Matrix3<f64>, expected: f64) {
+    let psi = m.psi(f);
+    let (psi_c, p, a) = m.psi_stress_tangent::<3, 9>(f);
+    for (what, v) in [("psi", psi), ("psi_stress_tangent", psi_c)] {
+        assert!(
+            (v - expected).abs() <= 1e-12 * expected.abs(),
+            "{name}: {what} = {v}, expected {expected} at {f:?}"
+        );
+    }
+    assert!(
+        all_finite(p.as_slice()) && all_finite(a.as_slice()),
+        "{name}: derivatives"
+    );
+}
+
+#[test]
+fn issue_cases_for_densities() {
+    let l = lame();
+    let (mu, lambda) = (l.mu, l.lambda);
+    // Beyond f64: +∞ with zero derivatives in both paths (was NaN, or NaN vs ∞).
+    assert_inadmissible(
+        "NeoHookean",
+        &NeoHookean::new(l),
+        &(Matrix3::identity() * 1e200),
+    );
+    assert_inadmissible(
+        "MooneyRivlin",
+        &MooneyRivlin::from_lame(l, 0.3).unwrap(),
+        &(Matrix3::identity() * 1e100),
+    );
+    assert_inadmissible(
+        "StableNeoHookean",
+        &StableNeoHookean::new(l).unwrap(),
+        &diag(1e200, 1e-200, 1.0),
+    );
+    assert_inadmissible("StVK", &StVK::new(l), &(Matrix3::identity() * 1e200));
+    // Finite true values, now computed (were +∞).
+    let s = 1e100;
+    assert_value(
+        "Corotated",
+        &Corotated::new(l),
+        &(Matrix3::identity() * s),
+        3.0 * mu * (s - 1.0) * (s - 1.0) + 0.5 * lambda * 9.0 * (s - 1.0) * (s - 1.0),
+    );
+    assert_value(
+        "Arap",
+        &Arap::new(l),
+        &(Matrix3::identity() * s),
+        3.0 * mu * (s - 1.0) * (s - 1.0),
+    );
+    assert_value(
+        "Corotated",
+        &Corotated::new(l),
+        &(Matrix3::identity() * 1e-200),
+        3.0 * mu + 4.5 * lambda,
+    );
+    // ln J as a log of products: J = 10⁻⁴⁵⁰ underflows, yet ψ is finite.
+    let ln_j = 3.0 * 1e-150f64.ln();
+    assert_value(
+        "NeoHookean",
+        &NeoHookean::new(l),
+        &(Matrix3::identity() * 1e-150),
+        0.5 * mu * (3e-300 - 3.0) - mu * ln_j + 0.5 * lambda * ln_j * ln_j,
+    );
+}
+
+#[test]
+fn issue_cases_for_stencils() {
+    let rest = [Vector3::zeros(), Vector3::x()];
+    let far = [Vector3::zeros(), Vector3::new(1e200, 0.0, 0.0)];
+    for (name, e, g) in [
+        (
+            "Spring",
+            Spring::new(&rest).unwrap().energy(&far),
+            Spring::new(&rest).unwrap().gradient(&far),
+        ),
+        (
+            "Distance",
+            Distance::new(&rest).unwrap().energy(&far),
+            Distance::new(&rest).unwrap().gradient(&far),
+        ),
+    ] {
+        assert_eq!(e, f64::INFINITY, "{name}");
+        assert!(all_zero(g.as_slice()), "{name}: gradient {g:?}");
+    }
+    // The hinge angle is scale invariant: at 10²⁰⁰ E equals E at unit scale.
+    let hinge = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.3, 1.0, 0.0),
+        Vector3::new(0.6, -0.9, 0.4),
+    ];
+    let rest = [hinge[0], hinge[1], hinge[2], Vector3::new(0.6, -1.0, 0.0)];
+    let bending = DihedralBending::new(&rest).unwrap();
+    let e1 = bending.energy(&hinge);
+    let e_big = bending.energy(&hinge.map(|p| p * 1e200));
+    assert!(
+        e1 > 0.0 && (e_big - e1).abs() <= 1e-12 * e1,
+        "{e_big} vs {e1}"
+    );
+    let (e_c, g, h) = bending.energy_gradient_hessian(&hinge.map(|p| p * 1e200));
+    assert!((e_c - e1).abs() <= 1e-12 * e1);
+    assert!(all_finite(g.as_slice()) && all_finite(h.as_slice()));
+}
+
+// ---------------------------------------------------------------------------
+// Parameters
+// ---------------------------------------------------------------------------
+
+#[test]
+fn lame_rejects_overflow_and_underflow() {
+    for (young, poisson) in [(1e308, 0.49), (5e-324, 0.3)] {
+        match Lame::from_young_poisson(young, poisson) {
+            Err(Error::InvalidParameter {
+                name: "young",
+                value,
+                ..
+            }) => assert_eq!(value, young),
+            other => panic!("({young}, {poisson}): {other:?}"),
+        }
+    }
+    // Valid extremes still pass.
+    assert!(Lame::from_young_poisson(1e300, 0.3).is_ok());
+    assert!(Lame::from_young_poisson(1e-300, 0.3).is_ok());
+}
+
+#[test]
+fn solver_settings_are_validated_where_they_enter() {
+    use ergon::line_search::LineSearch;
+    use ergon::linear_solver::Pcg;
+    let bad_line_searches: [(&str, LineSearch); 7] = [
+        (
+            "line_search.shrink",
+            LineSearch {
+                shrink: 1.5,
+                ..Default::default()
+            },
+        ),
+        (
+            "line_search.shrink",
+            LineSearch {
+                shrink: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "line_search.shrink",
+            LineSearch {
+                shrink: f64::NAN,
+                ..Default::default()
+            },
+        ),
+        (
+            "line_search.armijo",
+            LineSearch {
+                armijo: 1.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "line_search.max_step",
+            LineSearch {
+                max_step: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "line_search.max_step",
+            LineSearch {
+                max_step: -1.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "line_search.max_step",
+            LineSearch {
+                max_step: f64::NAN,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (field, ls) in bad_line_searches {
+        match ls.validate() {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, field, "{ls:?}"),
+            other => panic!("{ls:?}: {other:?}"),
+        }
+    }
+    assert!(LineSearch::default().validate().is_ok());
+    assert!(LineSearch {
+        max_step: 0.1,
+        ..Default::default()
+    }
+    .validate()
+    .is_ok());
+
+    for eps in [f64::NAN, -1.0, f64::INFINITY] {
+        match Projection::Clamp(eps).validate() {
+            Err(Error::InvalidParameter {
+                name: "projection.clamp",
+                ..
+            }) => {}
+            other => panic!("Clamp({eps}): {other:?}"),
+        }
+    }
+    for ok in [
+        Projection::Clamp(0.0),
+        Projection::Clamp(1e-8),
+        Projection::Abs,
+        Projection::None,
+    ] {
+        assert_eq!(ok.validate(), Ok(ok));
+    }
+
+    for (tol, iters, field) in [
+        (f64::NAN, 0, "tolerance"),
+        (f64::NAN, 10, "tolerance"),
+        (-1.0, 10, "tolerance"),
+        (1e-8, 0, "max_iterations"),
+    ] {
+        match Pcg::try_new(tol, iters) {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, field),
+            other => panic!("Pcg({tol}, {iters}): {other:?}"),
+        }
+    }
+    assert!(Pcg::try_new(1e-8, 100).is_ok());
+}
+
+#[test]
+fn xpbd_reports_its_residual_honestly() {
+    use ergon::integrator::Integrator;
+    use ergon::xpbd::Xpbd;
+    use ergon::System;
+    match Xpbd::new(1, 1).with_tolerance(f64::NAN) {
+        Err(Error::InvalidParameter {
+            name: "tolerance", ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+    // A hanging chain of 20 stiff links, one substep and one sweep per
+    // step of 0.1 s: Gauss–Seidel cannot converge.
+    let chain = |sys: &mut System| -> Vec<Distance> {
+        let p: Vec<Vector3<f64>> = (0..21)
+            .map(|i| Vector3::new(0.1 * i as f64, 0.0, 0.0))
+            .collect();
+        sys.add_particles(&p, 0.01).unwrap();
+        sys.fix_vertex(0).unwrap();
+        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+        (0..20)
+            .map(|i| {
+                Distance::new(&[p[i], p[i + 1]])
+                    .unwrap()
+                    .with_stiffness(1e9)
+                    .unwrap()
+            })
+            .collect()
+    };
+    let mut sys = System::new();
+    let links = chain(&mut sys);
+    let mut xpbd = Xpbd::new(1, 1);
+    xpbd.add_constraints(
+        "links",
+        (0..20).map(|i| [i, i + 1]).collect(),
+        links.clone(),
+    )
+    .unwrap();
+    let report = xpbd.step(&mut sys, 0.1).unwrap();
+    let residual = xpbd.last_residual();
+    assert!(!report.converged && residual > 1e-3, "residual {residual}");
+    // The residual is the constraint violation at the returned state (the
+    // compliance term is ~1e-9 of it here).
+    let worst = links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| l.constraint(&[sys.position(i), sys.position(i + 1)]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (worst - residual).abs() <= 1e-6 * worst,
+        "{worst} vs {residual}"
+    );
+
+    // The same chain, substepped finely with a loose tolerance: converged.
+    let mut sys = System::new();
+    let links = chain(&mut sys);
+    let mut xpbd = Xpbd::new(50, 20).with_tolerance(1e-4).unwrap();
+    xpbd.add_constraints("links", (0..20).map(|i| [i, i + 1]).collect(), links)
+        .unwrap();
+    let report = xpbd.step(&mut sys, 0.01).unwrap();
+    assert!(report.converged, "residual {}", xpbd.last_residual());
+    assert!(xpbd.last_residual() <= 1e-4);
+}
+
+#[test]
+fn canvas_pixel_is_bounds_checked() {
+    use ergon::render::Canvas;
+    let c = Canvas::new(10, 10);
+    assert!(c.get_pixel(9, 9).is_some());
+    assert_eq!(c.get_pixel(0, 10), None);
+    assert_eq!(c.get_pixel(10, 0), None, "no silent wrap to pixel (0, 1)");
+    for (x, y) in [(0, 10), (10, 0)] {
+        let r = std::panic::catch_unwind(|| c.pixel(x, y));
+        assert!(r.is_err(), "pixel({x}, {y}) must panic as documented");
+    }
+}
+
+#[test]
+fn generators_check_sizes_before_allocating() {
+    use ergon::mesh::{try_tet_box, try_tri_grid, try_tri_rectangle};
+    use nalgebra::Vector2;
+    let unit = Vector3::new(1.0, 1.0, 1.0);
+    let cases: [(&str, Result<usize>); 8] = [
+        ("n[0]", try_tet_box([0, 1, 1], unit).map(|m| m.tets.len())),
+        ("n[2]", try_tet_box([1, 1, 0], unit).map(|m| m.tets.len())),
+        (
+            "n",
+            try_tet_box([usize::MAX, 1, 1], unit).map(|m| m.tets.len()),
+        ),
+        (
+            "n",
+            try_tet_box([1 << 40, 1, 1], unit).map(|m| m.tets.len()),
+        ),
+        (
+            "size.y",
+            try_tet_box([1, 1, 1], Vector3::new(1.0, f64::NAN, 1.0)).map(|m| m.tets.len()),
+        ),
+        (
+            "n[0]",
+            try_tri_grid([0, 1], Vector2::new(1.0, 1.0)).map(|m| m.triangles.len()),
+        ),
+        (
+            "n",
+            try_tri_rectangle([usize::MAX / 2, 3], Vector2::new(1.0, 1.0))
+                .map(|m| m.triangles.len()),
+        ),
+        (
+            "size.x",
+            try_tri_grid([1, 1], Vector2::new(0.0, 1.0)).map(|m| m.triangles.len()),
+        ),
+    ];
+    for (field, result) in cases {
+        match result {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, field),
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+    assert_eq!(try_tet_box([2, 1, 1], unit).unwrap().tets.len(), 12);
+    assert_eq!(
+        try_tri_grid([2, 3], Vector2::new(1.0, 1.0))
+            .unwrap()
+            .triangles
+            .len(),
+        12
+    );
+}
+
+#[test]
+fn write_errors_name_the_path() {
+    use ergon::mesh::{save_msh, save_obj, save_vtu, MshVersion};
+    use ergon::render::Canvas;
+    use std::path::Path;
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    let full = Path::new("/dev/full");
+    let v: Vec<Vector3<f64>> = (0..2000)
+        .map(|i| Vector3::new(i as f64, 0.5, 0.25))
+        .collect();
+    let tris: Vec<[usize; 3]> = (0..1998).map(|i| [i, i + 1, i + 2]).collect();
+    let results: [(&str, Result<()>); 4] = [
+        ("save_obj", save_obj(full, &v, &tris)),
+        ("save_msh", save_msh(full, &v, &[], &tris, MshVersion::V4)),
+        ("save_vtu", save_vtu(full, &v, &tris, &[], &[])),
+        ("save_png", Canvas::new(64, 64).save_png(full)),
+    ];
+    for (what, r) in results {
+        match r {
+            Err(Error::Io {
+                path: Some(p),
+                kind,
+                ..
+            }) => {
+                assert_eq!(p, full, "{what}");
+                assert_eq!(kind, std::io::ErrorKind::StorageFull, "{what}");
+            }
+            other => panic!("{what}: {other:?}"),
+        }
+    }
+}
