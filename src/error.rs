@@ -95,6 +95,22 @@ impl Error {
 }
 
 impl Error {
+    /// This error with `context` prepended to its message, for the variants
+    /// that carry one (non-finite, inadmissible, degenerate, linear solver,
+    /// invalid input): e.g. the load step a quasi-static solve failed in.
+    /// Other variants are returned unchanged (their fields already locate
+    /// the problem).
+    pub fn in_context(self, context: impl std::fmt::Display) -> Self {
+        match self {
+            Error::NonFinite(m) => Error::NonFinite(format!("{context}: {m}")),
+            Error::Inadmissible(m) => Error::Inadmissible(format!("{context}: {m}")),
+            Error::Degenerate(m) => Error::Degenerate(format!("{context}: {m}")),
+            Error::LinearSolver(m) => Error::LinearSolver(format!("{context}: {m}")),
+            Error::InvalidInput(m) => Error::InvalidInput(format!("{context}: {m}")),
+            other => other,
+        }
+    }
+
     /// This error with `path` filled in if it is an [`Error::Io`] that
     /// names no file yet (the writers take any `Write`; the `save_*`
     /// functions that opened the file add its path this way). Other errors

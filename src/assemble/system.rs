@@ -318,15 +318,21 @@ impl System {
         Ok(())
     }
 
-    /// Adds `mass` (finite, ≥ 0) to vertex `v`.
+    /// Adds `mass` (finite, ≥ 0) to vertex `v`; the sum must stay finite
+    /// ([`Error::InvalidMass`] with the overflowed total otherwise, the mass
+    /// left unchanged).
     pub fn add_mass(&mut self, v: usize, mass: f64) -> Result<()> {
         self.check_vertex(v, "add_mass")?;
         check_mass(v, mass)?;
-        self.masses[v] += mass;
+        let total = self.masses[v] + mass;
+        check_mass(v, total)?;
+        self.masses[v] = total;
         Ok(())
     }
 
-    /// Sets the gravity acceleration g (potential −Σ mᵥ g·xᵥ).
+    /// Sets the gravity acceleration g (potential −Σ mᵥ g·xᵥ). A non-finite
+    /// g is rejected by [`validate`](Self::validate), i.e. by the next step
+    /// ([`Error::NonFinite`] naming the gravity).
     pub fn set_gravity(&mut self, g: Vector3<f64>) {
         self.gravity = g;
     }
@@ -428,9 +434,24 @@ impl System {
         &mut self.positions
     }
 
-    /// Position of vertex `v`. Panics if out of range.
+    /// Position of vertex `v`.
+    ///
+    /// # Panics
+    /// If `v` is out of range; [`get_position`](Self::get_position) is the
+    /// checked twin.
     pub fn position(&self, v: usize) -> Vector3<f64> {
-        Vector3::from_column_slice(&self.positions[3 * v..3 * v + 3])
+        self.get_position(v).unwrap_or_else(|| {
+            panic!(
+                "vertex {v} out of range (the system has {} vertices)",
+                self.num_vertices()
+            )
+        })
+    }
+
+    /// Position of vertex `v`, or `None` if out of range.
+    pub fn get_position(&self, v: usize) -> Option<Vector3<f64>> {
+        (v < self.num_vertices())
+            .then(|| Vector3::from_column_slice(&self.positions[3 * v..3 * v + 3]))
     }
 
     /// Flat velocities.
@@ -595,6 +616,9 @@ impl System {
     /// a positive mass on every vertex with a free DOF
     /// ([`Error::InvalidMass`]).
     pub fn validate(&self, dynamic: bool) -> Result<()> {
+        ensure_finite(self.gravity.iter(), || {
+            format!("gravity {:?}", self.gravity)
+        })?;
         for v in 0..self.num_vertices() {
             let r = 3 * v..3 * v + 3;
             ensure_finite(&self.positions[r.clone()], || {

@@ -73,9 +73,11 @@ pub trait Integrator {
     fn step(&mut self, system: &mut System, h: f64) -> Result<StepReport>;
 }
 
-/// Checks a time step: finite and > 0 ([`Error::InvalidParameter`]).
+/// Checks a time step: finite, > 0, and large enough that 1/h² (the
+/// inertia scale of implicit schemes) is finite, i.e. h ≳ 10⁻¹⁵⁴
+/// ([`Error::InvalidParameter`] named `"h"`).
 pub fn check_time_step(h: f64) -> Result<()> {
-    if h.is_finite() && h > 0.0 {
+    if h.is_finite() && h > 0.0 && (1.0 / (h * h)).is_finite() {
         Ok(())
     } else {
         Err(Error::InvalidParameter {

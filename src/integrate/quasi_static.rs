@@ -86,7 +86,11 @@ impl Objective for StaticPotential<'_> {
 /// the fixed DOFs move linearly from their current values to their targets,
 /// for k = 1..L; each load step starts from the previous equilibrium. The
 /// system's positions are updated to the last accepted iterate (velocities
-/// and time are not touched).
+/// and time are not touched). An unconverged load step ends the solve with
+/// `converged = false` at that iterate; an error (an inadmissible state, a
+/// non-finite objective) restores the positions to those before the call,
+/// as for every [`crate::integrator::Integrator`], and names the load step
+/// and its load factor.
 pub struct QuasiStatic {
     /// The Newton solver.
     pub newton: Newton,
@@ -160,7 +164,17 @@ impl QuasiStatic {
             self.z
                 .extend(assembly.free_dofs().iter().map(|&d| self.x[d]));
             let mut pot = StaticPotential::new(system, assembly, s, &mut self.x, &mut self.g_full);
-            let r = self.newton.minimize(&mut pot, &mut self.z)?;
+            let r = match self.newton.minimize(&mut pot, &mut self.z) {
+                Ok(r) => r,
+                Err(e) => {
+                    // The rule of every integrator: an error leaves the
+                    // system as it was before the call.
+                    system.positions_mut().copy_from_slice(&self.x0);
+                    return Err(e.in_context(format_args!(
+                        "quasi-static load step {k}/{steps} (load factor {s})"
+                    )));
+                }
+            };
             log::debug!("quasi-static load step {k}/{steps} (factor {s}): {r}");
             let assembly = self.assembly.as_ref().expect("built above");
             for (&d, &zi) in assembly.free_dofs().iter().zip(&self.z) {

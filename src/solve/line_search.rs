@@ -58,7 +58,7 @@ impl LineSearch {
                 });
             }
         }
-        if !(self.max_step > 0.0) {
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err(Error::InvalidParameter {
                 name: "line_search.max_step",
                 value: self.max_step,

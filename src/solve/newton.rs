@@ -90,6 +90,35 @@ pub struct NewtonSettings {
     pub line_search: LineSearch,
 }
 
+impl NewtonSettings {
+    /// Checks every setting where it enters a solve (the fields are
+    /// public): `tolerance` finite and ≥ 0, `max_iterations` ≥ 1, the
+    /// projection ([`Projection::validate`]) and the line search
+    /// ([`LineSearch::validate`]). [`Newton::minimize`] calls it first, so a
+    /// NaN tolerance is an error instead of a solve that reports
+    /// `Converged`.
+    ///
+    /// Errors: [`Error::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "tolerance",
+                value: self.tolerance,
+                reason: "the Newton tolerance must be finite and >= 0",
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidParameter {
+                name: "max_iterations",
+                value: 0.0,
+                reason: "Newton needs at least one iteration",
+            });
+        }
+        self.projection.validate()?;
+        self.line_search.validate()
+    }
+}
+
 impl Default for NewtonSettings {
     fn default() -> Self {
         Self {
@@ -160,6 +189,7 @@ impl Newton {
         z: &mut [f64],
     ) -> Result<NewtonReport> {
         let start = Instant::now();
+        self.settings.validate()?;
         let m = objective.dimension();
         if z.len() != m {
             return Err(Error::SizeMismatch {
@@ -182,6 +212,7 @@ impl Newton {
         let initial_energy = energy;
         let mut iterations = Vec::with_capacity(s.max_iterations);
         let mut termination = Termination::MaxIterations;
+        let mut linear_solver_error = None;
         for _ in 0..s.max_iterations {
             let t0 = Instant::now();
             let h = objective.gradient_hessian(z, &mut self.g, s.projection)?;
@@ -197,8 +228,9 @@ impl Newton {
             }
             let linear = match self.solver.solve(h, &self.rhs, &mut self.d) {
                 Ok(info) => info,
-                Err(_) => {
+                Err(e) => {
                     termination = Termination::LinearSolverFailed;
+                    linear_solver_error = Some(e);
                     iterations.push(NewtonIteration {
                         energy,
                         gradient_norm,
@@ -301,6 +333,7 @@ impl Newton {
             initial_energy,
             final_energy: energy,
             time: start.elapsed(),
+            linear_solver_error,
         })
     }
 }

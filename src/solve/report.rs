@@ -60,6 +60,9 @@ pub struct NewtonReport {
     pub final_energy: f64,
     /// Total wall time.
     pub time: Duration,
+    /// Why the linear solver failed, when `termination` is
+    /// [`Termination::LinearSolverFailed`] (the solver's own error, kept).
+    pub linear_solver_error: Option<crate::error::Error>,
 }
 
 impl NewtonReport {
@@ -103,6 +106,9 @@ impl fmt::Display for NewtonReport {
             self.assembly_time(),
             self.linear_time()
         )?;
+        if let Some(e) = &self.linear_solver_error {
+            writeln!(f, "  linear solver: {e}")?;
+        }
         for (k, it) in self.iterations.iter().enumerate() {
             writeln!(
                 f,

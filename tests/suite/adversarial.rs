@@ -53,7 +53,7 @@ fn density_rule<M: EnergyDensity, const D: usize, const DD: usize>(
     if psi_c.is_finite() {
         // psi_stress_tangent is finite only where psi is, with the same value.
         let scale = psi.abs().max(1e-300);
-        if !((psi - psi_c).abs() <= 1e-12 * scale) {
+        if (psi - psi_c).abs() > 1e-12 * scale {
             return Err(format!(
                 "psi = {psi} but psi_stress_tangent = {psi_c} {}",
                 at()
@@ -122,7 +122,7 @@ fn stencil_rule<S: Stencil<N, K>, const N: usize, const K: usize>(
         ));
     }
     if e_c.is_finite() {
-        if !((e - e_c).abs() <= 1e-12 * e.abs().max(1e-300)) {
+        if (e - e_c).abs() > 1e-12 * e.abs().max(1e-300) {
             return Err(format!(
                 "E = {e} but energy_gradient_hessian = {e_c} {}",
                 at()
@@ -655,5 +655,159 @@ fn write_errors_name_the_path() {
             }
             other => panic!("{what}: {other:?}"),
         }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// System, integrators, Newton
+// ---------------------------------------------------------------------------
+
+#[test]
+fn system_inputs_are_checked() {
+    use ergon::integrator::{check_time_step, Integrator};
+    use ergon::linearized_implicit_euler::LinearizedImplicitEuler;
+    use ergon::System;
+    let mut sys = System::new();
+    sys.add_particles(&[Vector3::zeros(), Vector3::x()], 1.0)
+        .unwrap();
+    // 1/h² overflows: rejected up front (was "gradient at x_n is not finite").
+    for h in [1e-160, 0.0, -1.0, f64::NAN] {
+        match check_time_step(h) {
+            Err(Error::InvalidParameter { name: "h", .. }) => {}
+            other => panic!("h = {h}: {other:?}"),
+        }
+    }
+    match LinearizedImplicitEuler::default().step(&mut sys, 1e-160) {
+        Err(Error::InvalidParameter { name: "h", .. }) => {}
+        other => panic!("{other:?}"),
+    }
+    assert!(check_time_step(1e-150).is_ok());
+    // A mass that overflows to +∞ is rejected and the mass kept.
+    sys.add_mass(1, 1e308).unwrap();
+    match sys.add_mass(1, 1e308) {
+        Err(Error::InvalidMass { vertex: 1, mass }) => assert_eq!(mass, f64::INFINITY),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(sys.masses()[1], 1.0 + 1e308);
+    // NaN gravity: the next step names it (was "objective = NaN ... time step
+    // above the stability limit?").
+    let mut sys = System::new();
+    sys.add_particles(&[Vector3::zeros()], 1.0).unwrap();
+    sys.set_gravity(Vector3::new(0.0, 0.0, f64::NAN));
+    match LinearizedImplicitEuler::default().step(&mut sys, 0.01) {
+        Err(Error::NonFinite(m)) => assert!(m.contains("gravity"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(sys.position(0), Vector3::zeros());
+    // Accessors: a checked twin, and a documented panic.
+    assert_eq!(sys.get_position(0), Some(Vector3::zeros()));
+    assert_eq!(sys.get_position(1), None);
+    let sys = std::panic::AssertUnwindSafe(&sys);
+    assert!(std::panic::catch_unwind(|| sys.position(1)).is_err());
+}
+
+fn compressed_bar(load_steps: usize) -> (ergon::System, ergon::quasi_static::QuasiStatic) {
+    use ergon::mesh::tet_box;
+    use ergon::quasi_static::QuasiStatic;
+    let mut sys = ergon::System::new();
+    let mesh = tet_box([2, 1, 1], Vector3::new(1.0, 0.2, 0.2));
+    let vs = sys
+        .add_tet_mesh("bar", &mesh, NeoHookean::new(lame()), 1000.0)
+        .unwrap();
+    for v in vs {
+        let p = sys.position(v);
+        if p.x == 0.0 {
+            sys.fix_vertex(v).unwrap();
+        } else if p.x == 1.0 {
+            // Pushed through the fixed end: the free middle plane is passed at
+            // load factor 3/8 (load steps 1 and 2 converge and move the state).
+            sys.set_target(v, Vector3::new(-1.0, p.y, p.z)).unwrap();
+        }
+    }
+    let mut qs = QuasiStatic::default();
+    qs.load_steps = load_steps;
+    (sys, qs)
+}
+
+#[test]
+fn a_failed_load_step_restores_the_state_and_names_the_step() {
+    let (mut sys, mut qs) = compressed_bar(8);
+    let before = sys.positions().to_vec();
+    match qs.solve(&mut sys) {
+        Err(Error::Inadmissible(m)) => {
+            assert!(
+                m.contains("load step 3/8") && m.contains("load factor 0.375"),
+                "{m}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(sys.positions(), &before[..], "positions restored");
+}
+
+#[test]
+fn newton_settings_are_validated_and_the_linear_solver_error_kept() {
+    use ergon::linear_solver::Pcg;
+    use ergon::newton::{Newton, NewtonSettings};
+    use ergon::quasi_static::QuasiStatic;
+    use ergon::report::Termination;
+    let cases: [(&str, NewtonSettings); 4] = [
+        (
+            "tolerance",
+            NewtonSettings {
+                tolerance: f64::NAN,
+                ..Default::default()
+            },
+        ),
+        (
+            "max_iterations",
+            NewtonSettings {
+                max_iterations: 0,
+                ..Default::default()
+            },
+        ),
+        (
+            "projection.clamp",
+            NewtonSettings {
+                projection: Projection::Clamp(-1.0),
+                ..Default::default()
+            },
+        ),
+        (
+            "line_search.shrink",
+            NewtonSettings {
+                line_search: ergon::line_search::LineSearch {
+                    shrink: 2.0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+        ),
+    ];
+    for (field, settings) in cases {
+        let (mut sys, _) = compressed_bar(1);
+        let mut qs = QuasiStatic::with_settings(settings);
+        match qs.solve(&mut sys) {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, field),
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+    // A linear solver error is kept in the report (was dropped).
+    let (mut sys, _) = compressed_bar(1);
+    for v in 0..sys.num_vertices() {
+        if sys.position(v).x == 1.0 {
+            sys.fix_vertex(v).unwrap(); // no inversion: a plain solve
+        }
+    }
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    let newton = Newton::with_solver(NewtonSettings::default(), Box::new(Pcg::new(f64::NAN, 10)));
+    let report = QuasiStatic::new(newton).solve(&mut sys).unwrap();
+    let (_, r) = &report.load_steps[0];
+    assert_eq!(r.termination, Termination::LinearSolverFailed);
+    match &r.linear_solver_error {
+        Some(Error::InvalidParameter {
+            name: "tolerance", ..
+        }) => {}
+        other => panic!("{other:?}"),
     }
 }
