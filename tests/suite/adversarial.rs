@@ -561,6 +561,7 @@ fn xpbd_reports_its_residual_honestly() {
     assert!(xpbd.last_residual() <= 1e-4);
 }
 
+#[cfg(feature = "render")]
 #[test]
 fn canvas_pixel_is_bounds_checked() {
     use ergon::render::Canvas;
@@ -627,7 +628,6 @@ fn generators_check_sizes_before_allocating() {
 #[test]
 fn write_errors_name_the_path() {
     use ergon::mesh::{save_msh, save_obj, save_vtu, MshVersion};
-    use ergon::render::Canvas;
     use std::path::Path;
     if !Path::new("/dev/full").exists() {
         return;
@@ -637,12 +637,17 @@ fn write_errors_name_the_path() {
         .map(|i| Vector3::new(i as f64, 0.5, 0.25))
         .collect();
     let tris: Vec<[usize; 3]> = (0..1998).map(|i| [i, i + 1, i + 2]).collect();
-    let results: [(&str, Result<()>); 4] = [
+    #[allow(unused_mut)] // without the render feature
+    let mut results: Vec<(&str, Result<()>)> = vec![
         ("save_obj", save_obj(full, &v, &tris)),
         ("save_msh", save_msh(full, &v, &[], &tris, MshVersion::V4)),
         ("save_vtu", save_vtu(full, &v, &tris, &[], &[])),
-        ("save_png", Canvas::new(64, 64).save_png(full)),
     ];
+    #[cfg(feature = "render")]
+    results.push((
+        "save_png",
+        ergon::render::Canvas::new(64, 64).save_png(full),
+    ));
     for (what, r) in results {
         match r {
             Err(Error::Io {

@@ -27,6 +27,7 @@ mod prelude {
     pub use ergon::prelude::*;
 }
 
+mod adversarial;
 mod assembly;
 mod check;
 mod elements;
