@@ -61,7 +61,10 @@
 
 use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
-use crate::math::{cofactor, det, AssertDim, AssertSquare};
+use crate::math::{
+    cofactor, det, finite_entries, overflow_to_inadmissible, overflow_to_infinity, AssertDim,
+    AssertSquare,
+};
 use crate::projection::{project_isotropic_tangent, project_symmetric, Projection, StretchHessian};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -253,8 +256,12 @@ fn add_i2_hessian<const D: usize, const DD: usize>(
 }
 
 impl<M: IsotropicDensity> EnergyDensity for M {
+    /// ψ̂ at the invariants of F; for finite F, +∞ rather than NaN where an
+    /// invariant or ψ̂ overflows ([`overflow_to_infinity`]).
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.psi_invariants(&Invariants::of(f))
+        overflow_to_infinity(self.psi_invariants(&Invariants::of(f)), || {
+            finite_entries(f)
+        })
     }
 
     /// AD over (I₁, I₂, J) and the closed-form chain rule: first-order for
@@ -269,7 +276,10 @@ impl<M: IsotropicDensity> EnergyDensity for M {
         let inv = Invariants::of(f);
         let Some(projection) = need.hessian() else {
             if need == Need::Energy {
-                return Evaluation::value_only(self.psi_invariants(&inv));
+                return Evaluation::value_only(overflow_to_infinity(
+                    self.psi_invariants(&inv),
+                    || finite_entries(f),
+                ));
             }
             let dim = inv.dim;
             let (psi, d) = num_dual::gradient(
@@ -283,13 +293,21 @@ impl<M: IsotropicDensity> EnergyDensity for M {
                 },
                 &Vector3::new(inv.i1, inv.i2, inv.j),
             );
-            let p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
+            let mut p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
+            let psi = overflow_to_inadmissible(psi, &mut [p.as_mut_slice()], || finite_entries(f));
             return Evaluation::with_gradient(psi, p);
         };
         let derivatives = invariant_derivatives(self, &inv);
-        let (value, gradient, a) = chain_rule::<D, DD>(f, &inv, derivatives);
-        let hessian = if D != 3 || projection == Projection::None {
+        let (value, mut gradient, mut a) = chain_rule::<D, DD>(f, &inv, derivatives);
+        let value = overflow_to_inadmissible(
+            value,
+            &mut [gradient.as_mut_slice(), a.as_mut_slice()],
+            || finite_entries(f),
+        );
+        let mut hessian = if D != 3 || projection == Projection::None {
             project_symmetric(&a, projection)
+        } else if !value.is_finite() {
+            SMatrix::zeros()
         } else {
             let f3 = Matrix3::from_column_slice(f.as_slice());
             let a = project_isotropic_tangent(
@@ -301,6 +319,7 @@ impl<M: IsotropicDensity> EnergyDensity for M {
             );
             SMatrix::from_column_slice(a.as_slice())
         };
+        overflow_to_inadmissible(0.0, &mut [hessian.as_mut_slice()], || finite_entries(f));
         Evaluation {
             value,
             gradient,
