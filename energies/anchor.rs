@@ -78,7 +78,9 @@ impl Anchor {
 impl Stencil<1, 3> for Anchor {
     fn energy<T: Real>(&self, x: &[Vector3<T>; 1]) -> T {
         let d = Vector3::from_fn(|i, _| x[0][i] - self.target[i]);
-        dot(&d, &d) * (0.5 * self.stiffness)
+        overflow_to_infinity(dot(&d, &d) * (0.5 * self.stiffness), || {
+            x.iter().all(finite_entries)
+        })
     }
 
     /// One call for what the assembly needs, from the closed forms below
@@ -103,7 +105,14 @@ impl Stencil<1, 3> for Anchor {
 /// The closed forms behind `evaluate`.
 impl Anchor {
     fn closed_gradient(&self, x: &[Vector3<f64>; 1]) -> SVector<f64, 3> {
-        (x[0] - self.target) * self.stiffness
+        let d = x[0] - self.target;
+        let mut g = d * self.stiffness;
+        overflow_to_inadmissible(
+            0.5 * self.stiffness * d.norm_squared(),
+            &mut [g.as_mut_slice()],
+            || x.iter().all(finite_entries),
+        );
+        g
     }
 
     fn closed_energy_gradient_hessian(
@@ -111,10 +120,12 @@ impl Anchor {
         x: &[Vector3<f64>; 1],
     ) -> (f64, SVector<f64, 3>, SMatrix<f64, 3, 3>) {
         let d = x[0] - self.target;
-        (
+        let (mut g, mut h) = (d * self.stiffness, Matrix3::identity() * self.stiffness);
+        let energy = overflow_to_inadmissible(
             0.5 * self.stiffness * d.norm_squared(),
-            d * self.stiffness,
-            Matrix3::identity() * self.stiffness,
-        )
+            &mut [g.as_mut_slice(), h.as_mut_slice()],
+            || x.iter().all(finite_entries),
+        );
+        (energy, g, h)
     }
 }

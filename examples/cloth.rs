@@ -71,7 +71,7 @@ fn main() -> Result<()> {
     // Pinned at the corners (0, 0) and (1, 0).
     sys.fix_vertex(0)?;
     sys.fix_vertex(n)?;
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
 
     // The camera frames the flat start and the swinging cloth.
     let mut frame_pts = x.clone();

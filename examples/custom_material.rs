@@ -68,7 +68,7 @@ fn main() -> Result<()> {
     }
     let mut sys = System::new();
     let body = sys.add_tet_mesh("block", &mesh, material, 1000.0)?;
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
     let ground = HalfSpaceBarrier::new(Vector3::z(), 0.0, 0.02)?.with_stiffness(1e4)?;
     let ids: Vec<[usize; 1]> = body.clone().map(|v| [v]).collect();
     sys.add_elements("ground", ids.clone(), vec![ground; ids.len()])?;

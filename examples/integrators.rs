@@ -34,7 +34,7 @@ fn chain() -> Result<(System, Vec<[usize; 2]>, Vec<Distance>)> {
     let mut sys = System::new();
     sys.add_particles(&x, MASS)?;
     sys.fix_vertex(0)?;
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
     let links: Vec<[usize; 2]> = (0..LINKS).map(|i| [i, i + 1]).collect();
     let distance = links
         .iter()

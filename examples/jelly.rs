@@ -27,7 +27,7 @@ fn main() -> Result<()> {
     let material = NeoHookean::new(Lame::from_young_poisson(2e4, 0.4)?);
     let mut sys = System::new();
     let body = sys.add_tet_mesh("jelly", &mesh, material, 1000.0)?;
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
     for v in body.clone() {
         sys.set_velocity(v, Vector3::new(0.0, 0.0, -1.0))?;
     }

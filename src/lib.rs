@@ -23,7 +23,7 @@
 //! let mut sys = System::new();
 //! let beam = sys.add_tet_mesh("beam", &tet_box([4, 1, 1], Vector3::new(0.4, 0.1, 0.1)), material, 1000.0)?;
 //! for v in beam { if sys.position(v).x == 0.0 { sys.fix_vertex(v)?; } } // clamp one end
-//! sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+//! sys.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
 //! let mut euler = ImplicitEuler::default();                // Newton on the incremental potential
 //! for _ in 0..10 { assert!(euler.step(&mut sys, 1.0 / 60.0)?.converged); }
 //! # Ok::<(), ergon::Error>(())
@@ -169,7 +169,7 @@ pub mod sim {
     /// let mesh = tet_box([2, 1, 1], Vector3::new(2.0, 1.0, 1.0));
     /// sys.add_tet_mesh("beam", &mesh, NeoHookean::new(Lame::from_young_poisson(1e5, 0.3)?), 100.0)?;
     /// sys.fix_vertex(0)?;
-    /// sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    /// sys.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
     /// let mut euler = ImplicitEuler::default();
     /// assert!(euler.step(&mut sys, 0.01)?.converged);
     /// # Ok::<(), ergon::Error>(())

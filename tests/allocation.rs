@@ -55,7 +55,7 @@ fn body() {
     sys.add_tet_mesh("tets", &mesh, NeoHookean::new(lame), 1000.0)
         .unwrap();
     sys.fix_vertex(0).unwrap();
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     for v in 0..sys.num_vertices() {
         let p = sys.position(v);
         let q = Vector3::new(p.x * 1.1, p.y + 0.05 * (2.0 * p.x).sin(), p.z * 0.9);

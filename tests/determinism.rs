@@ -32,7 +32,7 @@ fn cube() -> System {
             sys.fix_vertex(v).unwrap();
         }
     }
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     sys
 }
 

@@ -56,7 +56,7 @@
 //! let mesh = tet_box([4, 1, 1], Vector3::new(4.0, 1.0, 1.0));
 //! let material = NeoHookean::new(Lame::from_young_poisson(1e5, 0.3)?);
 //! let body = sys.add_tet_mesh("beam", &mesh, material, 1000.0)?;
-//! sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+//! sys.set_gravity(Vector3::new(0.0, 0.0, -9.81))?;
 //! for v in body.clone() {
 //!     if sys.position(v).x == 0.0 {
 //!         sys.fix_vertex(v)?;             // clamp the left end
@@ -227,17 +227,24 @@ impl System {
         Ok(())
     }
 
-    /// Adds `mass` (finite, ≥ 0) to vertex `v`.
+    /// Adds `mass` (finite, ≥ 0) to vertex `v`; the sum must stay finite
+    /// ([`Error::InvalidMass`] with the overflowed total otherwise, the mass
+    /// left unchanged).
     pub fn add_mass(&mut self, v: usize, mass: f64) -> Result<()> {
         self.check_vertex(v, "add_mass")?;
         check_mass(v, mass)?;
-        self.masses[v] += mass;
+        let total = self.masses[v] + mass;
+        check_mass(v, total)?;
+        self.masses[v] = total;
         Ok(())
     }
 
-    /// Sets the gravity acceleration g (potential −Σ mᵥ g·xᵥ).
-    pub fn set_gravity(&mut self, g: Vector3<f64>) {
+    /// Sets the gravity acceleration g (potential −Σ mᵥ g·xᵥ): finite, or
+    /// [`Error::NonFinite`] naming the gravity and g left unchanged.
+    pub fn set_gravity(&mut self, g: Vector3<f64>) -> Result<()> {
+        ensure_finite(g.iter(), || format!("set_gravity: g = {g:?}"))?;
         self.gravity = g;
+        Ok(())
     }
 
     /// Sets the constant external force on vertex `v` (potential −f·xᵥ),
@@ -363,9 +370,24 @@ impl System {
         &mut self.positions
     }
 
-    /// Position of vertex `v`. Panics if out of range.
+    /// Position of vertex `v`.
+    ///
+    /// # Panics
+    /// If `v` is out of range; [`get_position`](Self::get_position) is the
+    /// checked twin.
     pub fn position(&self, v: usize) -> Vector3<f64> {
-        Vector3::from_column_slice(&self.positions[3 * v..3 * v + 3])
+        self.get_position(v).unwrap_or_else(|| {
+            panic!(
+                "vertex {v} out of range (the system has {} vertices)",
+                self.num_vertices()
+            )
+        })
+    }
+
+    /// Position of vertex `v`, or `None` if out of range.
+    pub fn get_position(&self, v: usize) -> Option<Vector3<f64>> {
+        (v < self.num_vertices())
+            .then(|| Vector3::from_column_slice(&self.positions[3 * v..3 * v + 3]))
     }
 
     /// Flat velocities.
@@ -468,9 +490,61 @@ impl System {
     /// W(x): the terms plus the external potential, summed in a fixed order
     /// (bit-identical for any number of threads). `+∞` when some element is
     /// inadmissible.
+    ///
+    /// # Panics
+    /// If `x` does not have 3n entries; [`checked_energy`](Self::checked_energy)
+    /// is the checked twin (this one sits in the line search's inner loop).
     pub fn energy(&self, x: &[f64]) -> f64 {
         assert_eq!(x.len(), self.num_dofs(), "energy: x has the wrong length");
         self.terms.iter().map(|t| t.value(x)).sum::<f64>() + self.external_energy(x)
+    }
+
+    /// W(x) as [`energy`](Self::energy), with its inputs checked:
+    /// [`Error::SizeMismatch`] when `x` does not have 3n entries,
+    /// [`Error::NonFinite`] naming the first non-finite coordinate.
+    pub fn checked_energy(&self, x: &[f64]) -> Result<f64> {
+        self.check_coordinates("System::checked_energy", x)?;
+        Ok(self.energy(x))
+    }
+
+    /// `x` has 3n finite entries, or the error naming `context` and the DOF.
+    fn check_coordinates(&self, context: &str, x: &[f64]) -> Result<()> {
+        if x.len() != self.num_dofs() {
+            return Err(Error::SizeMismatch {
+                context: format!("{context}: x"),
+                expected: self.num_dofs(),
+                got: x.len(),
+            });
+        }
+        match x.iter().position(|v| !v.is_finite()) {
+            Some(d) => Err(Error::NonFinite(format!(
+                "{context}: x[{d}] = {} (vertex {}, axis {})",
+                x[d],
+                d / 3,
+                d % 3
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    /// The first term and element whose energy or gradient at `x` is not
+    /// finite, described for an error message (`"term `tets`, element 17:
+    /// energy inf"`), or the external potential when it is the culprit.
+    /// Diagnostics only: sequential, allocates.
+    pub fn locate_non_finite(&self, x: &[f64]) -> Option<String> {
+        if x.len() != self.num_dofs() {
+            return None;
+        }
+        if let Some(d) = x.iter().position(|v| !v.is_finite()) {
+            return Some(format!("x[{d}] = {} (vertex {})", x[d], d / 3));
+        }
+        for term in &self.terms {
+            if let Some((e, what)) = term.locate_non_finite(x) {
+                return Some(format!("term `{}`, element {e}: {what}", term.name()));
+            }
+        }
+        let external = self.external_energy(x);
+        (!external.is_finite()).then(|| format!("external potential = {external}"))
     }
 
     /// W at the current positions.
@@ -485,17 +559,18 @@ impl System {
     /// (each entry sums its element contributions in the same order), which
     /// solvers that evaluate repeatedly own instead (with its parallel
     /// gather and no allocation). Errors with [`Error::SizeMismatch`] when
-    /// `x` or `g` does not have 3n entries.
+    /// `x` or `g` does not have 3n entries, and with [`Error::NonFinite`]
+    /// when `x` has a non-finite entry (named) or the gradient comes out
+    /// non-finite (naming the term and element): NaN never becomes a force.
     pub fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<()> {
-        for (what, len) in [("x", x.len()), ("g", g.len())] {
-            if len != self.num_dofs() {
-                return Err(Error::SizeMismatch {
-                    context: format!("System::gradient: {what}"),
-                    expected: self.num_dofs(),
-                    got: len,
-                });
-            }
+        if g.len() != self.num_dofs() {
+            return Err(Error::SizeMismatch {
+                context: "System::gradient: g".into(),
+                expected: self.num_dofs(),
+                got: g.len(),
+            });
         }
+        self.check_coordinates("System::gradient", x)?;
         g.fill(0.0);
         let (mut dofs, mut blocks) = (Vec::new(), Vec::new());
         for term in &self.terms {
@@ -511,7 +586,12 @@ impl System {
         for (d, gd) in g.iter_mut().enumerate() {
             *gd -= self.external_force(d);
         }
-        Ok(())
+        if g.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            let at = self.locate_non_finite(x).unwrap_or_default();
+            Err(Error::NonFinite(format!("System::gradient: {at}")))
+        }
     }
 
     /// Kinetic energy ½ Σ mᵥ ‖vᵥ‖².
@@ -552,6 +632,9 @@ impl System {
     /// a positive mass on every vertex with a free DOF
     /// ([`Error::InvalidMass`]).
     pub fn validate(&self, dynamic: bool) -> Result<()> {
+        ensure_finite(self.gravity.iter(), || {
+            format!("gravity {:?}", self.gravity)
+        })?;
         for v in 0..self.num_vertices() {
             let r = 3 * v..3 * v + 3;
             ensure_finite(&self.positions[r.clone()], || {

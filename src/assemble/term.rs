@@ -81,6 +81,16 @@ pub trait Term: Send + Sync {
         hessians: &mut [f64],
         projection: Projection,
     );
+
+    /// The first element (in element order) whose energy or gradient at
+    /// `x` is not finite, with what was found there, e.g.
+    /// `(17, "energy inf")`. Diagnostics only (Newton names the culprit of
+    /// a non-finite objective with it): sequential, may allocate. The
+    /// default reports nothing.
+    fn locate_non_finite(&self, x: &[f64]) -> Option<(usize, String)> {
+        let _ = x;
+        None
+    }
 }
 
 /// Number of entries of the packed lower triangle of a K × K matrix,
@@ -269,6 +279,23 @@ impl<S: Stencil<N, K>, const N: usize, const K: usize> Term for Elements<S, N, K
                 let e = s.evaluate(&gather_vertices(x, idx), Need::Gradient);
                 g.copy_from_slice(e.gradient.as_slice());
             });
+    }
+
+    fn locate_non_finite(&self, x: &[f64]) -> Option<(usize, String)> {
+        self.stencils
+            .iter()
+            .zip(&self.indices)
+            .enumerate()
+            .find_map(|(e, (s, idx))| {
+                let ev = s.evaluate(&gather_vertices(x, idx), Need::Gradient);
+                if !ev.value.is_finite() {
+                    Some((e, format!("energy {}", ev.value)))
+                } else if !ev.gradient.iter().all(|g| g.is_finite()) {
+                    Some((e, "non-finite gradient".to_string()))
+                } else {
+                    None
+                }
+            })
     }
 
     fn hessians(

@@ -44,7 +44,7 @@
 //!
 //! let mut sys = System::new();
 //! sys.add_particles(&[Vector3::zeros()], 1.0)?;
-//! sys.set_gravity(Vector3::new(0.0, 0.0, -10.0));
+//! sys.set_gravity(Vector3::new(0.0, 0.0, -10.0))?;
 //! let mut euler = SymplecticEuler { grad: Vec::new() };
 //! euler.step(&mut sys, 0.1)?;
 //! assert!((sys.velocity(0).z + 1.0).abs() < 1e-12);
@@ -84,9 +84,11 @@ pub enum Dynamics {
     Overdamped,
 }
 
-/// Checks a time step: finite and > 0 ([`Error::InvalidParameter`]).
+/// Checks a time step: finite, > 0, and large enough that 1/h² (the
+/// inertia scale of implicit schemes) is finite, i.e. h ≳ 10⁻¹⁵⁴
+/// ([`Error::InvalidParameter`] named `"h"`).
 pub fn check_time_step(h: f64) -> Result<()> {
-    if h.is_finite() && h > 0.0 {
+    if h.is_finite() && h > 0.0 && (1.0 / (h * h)).is_finite() {
         Ok(())
     } else {
         Err(Error::InvalidParameter {

@@ -13,7 +13,11 @@ use crate::system::System;
 /// the fixed DOFs move linearly from their current values to their targets,
 /// for k = 1..L; each load step starts from the previous equilibrium. The
 /// system's positions are updated to the last accepted iterate (velocities
-/// and time are not touched).
+/// and time are not touched). An unconverged load step ends the solve with
+/// `converged = false` at that iterate; an error (an inadmissible state, a
+/// non-finite objective) restores the positions to those before the call,
+/// as for every [`crate::integrator::Integrator`], and names the load step
+/// and its load factor.
 pub struct QuasiStatic {
     /// The Newton solver.
     pub newton: Newton,
@@ -56,6 +60,12 @@ impl QuasiStatic {
     pub fn solve(&mut self, system: &mut System) -> Result<QuasiStaticReport> {
         system.validate(false)?;
         let steps = self.load_steps.max(1);
+        // Earlier load steps write positions; a later failure restores them.
+        let start = if steps > 1 {
+            system.positions().to_vec()
+        } else {
+            Vec::new()
+        };
         let mut report = QuasiStaticReport {
             converged: true,
             load_steps: Vec::with_capacity(steps),
@@ -65,7 +75,20 @@ impl QuasiStatic {
             let pot = &mut self.potential;
             pot.begin_static(system, s, k == 1)?;
             let (mut objective, z) = pot.objective(system);
-            let r = self.newton.minimize(&mut objective, z)?;
+            let r = match self.newton.minimize(&mut objective, z) {
+                Ok(r) => r,
+                Err(e) => {
+                    // The rule of every integrator: an error leaves the
+                    // system as it was before the call (load step 1 has not
+                    // written it yet).
+                    if k > 1 {
+                        system.positions_mut().copy_from_slice(&start);
+                    }
+                    return Err(e.in_context(format_args!(
+                        "quasi-static load step {k}/{steps} (load factor {s})"
+                    )));
+                }
+            };
             log::debug!("quasi-static load step {k}/{steps} (factor {s}): {r}");
             pot.finish_static(system);
             let ok = r.converged;

@@ -598,7 +598,69 @@ impl Default for Pcg {
 
 impl Pcg {
     /// Block-Jacobi CG to relative tolerance `tolerance` ([`Forcing::Fixed`])
-    /// in at most `max_iterations`, warm started.
+    /// in at most `max_iterations`, warm started, checked: the settings
+    /// [`solve`](LinearSolver::solve) would reject are rejected here already.
+    ///
+    /// Errors: [`Error::InvalidParameter`] (`"tolerance"` unless finite and
+    /// ≥ 0, `"max_iterations"` if 0).
+    pub fn try_new(tolerance: f64, max_iterations: usize) -> Result<Self> {
+        let pcg = Self::new(tolerance, max_iterations);
+        pcg.validate()?;
+        Ok(pcg)
+    }
+
+    /// The settings check of [`try_new`](Self::try_new), run by every solve
+    /// (the fields are public): the tolerance, the iteration limit and the
+    /// [`Forcing`] parameters.
+    fn validate(&self) -> Result<()> {
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "tolerance",
+                value: self.tolerance,
+                reason: "the PCG tolerance must be finite and >= 0",
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidParameter {
+                name: "max_iterations",
+                value: 0.0,
+                reason: "PCG needs at least one iteration",
+            });
+        }
+        if let Forcing::EisenstatWalker {
+            gamma,
+            alpha,
+            eta_max,
+        } = self.forcing
+        {
+            if !(gamma > 0.0 && gamma <= 1.0) {
+                return Err(Error::InvalidParameter {
+                    name: "forcing.gamma",
+                    value: gamma,
+                    reason: "the Eisenstat-Walker gamma must lie in (0, 1]",
+                });
+            }
+            if !(alpha > 1.0 && alpha <= 2.0) {
+                return Err(Error::InvalidParameter {
+                    name: "forcing.alpha",
+                    value: alpha,
+                    reason: "the Eisenstat-Walker alpha must lie in (1, 2]",
+                });
+            }
+            if !(eta_max.is_finite() && eta_max > 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: "forcing.eta_max",
+                    value: eta_max,
+                    reason: "the Eisenstat-Walker eta_max must be finite and > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Block-Jacobi CG to relative tolerance `tolerance` ([`Forcing::Fixed`])
+    /// in at most `max_iterations`, warm started (unchecked until the first
+    /// solve; see [`try_new`](Self::try_new)).
     pub fn new(tolerance: f64, max_iterations: usize) -> Self {
         Self {
             tolerance,
@@ -760,6 +822,7 @@ impl LinearSolver for Pcg {
         x: &mut [f64],
     ) -> Result<LinearSolveInfo> {
         let start = Instant::now();
+        self.validate()?;
         let n = a.nrows();
         if b.len() != n || x.len() != n || a.ncols() != n {
             return Err(Error::SizeMismatch {

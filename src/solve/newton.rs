@@ -91,6 +91,22 @@ pub trait Objective {
         let _ = (z_old, z_new);
         true
     }
+
+    /// Where a non-finite value or gradient at `z` comes from (which term,
+    /// which element), for the error Newton returns then. Diagnostics
+    /// only, called once on the way out. Default: nothing known.
+    fn locate_non_finite(&mut self, z: &[f64]) -> Option<String> {
+        let _ = z;
+        None
+    }
+}
+
+/// `" (where)"` for an error message, from [`Objective::locate_non_finite`].
+fn located(objective: &mut dyn Objective, z: &[f64]) -> String {
+    objective
+        .locate_non_finite(z)
+        .map(|w| format!(" ({w})"))
+        .unwrap_or_default()
 }
 
 /// Stopping criterion of [`Newton`].
@@ -116,6 +132,35 @@ pub struct NewtonSettings {
     pub projection: Projection,
     /// Line search settings.
     pub line_search: LineSearch,
+}
+
+impl NewtonSettings {
+    /// Checks every setting where it enters a solve (the fields are
+    /// public): `tolerance` finite and ≥ 0, `max_iterations` ≥ 1, the
+    /// projection ([`Projection::validate`]) and the line search
+    /// ([`LineSearch::validate`]). [`Newton::minimize`] calls it first, so a
+    /// NaN tolerance is an error instead of a solve that reports
+    /// `Converged`.
+    ///
+    /// Errors: [`Error::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "tolerance",
+                value: self.tolerance,
+                reason: "the Newton tolerance must be finite and >= 0",
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidParameter {
+                name: "max_iterations",
+                value: 0.0,
+                reason: "Newton needs at least one iteration",
+            });
+        }
+        self.projection.validate()?;
+        self.line_search.validate()
+    }
 }
 
 impl Default for NewtonSettings {
@@ -189,6 +234,7 @@ impl Newton {
         z: &mut [f64],
     ) -> Result<NewtonReport> {
         let start = Instant::now();
+        self.settings.validate()?;
         let m = objective.dimension();
         if z.len() != m {
             return Err(Error::SizeMismatch {
@@ -204,8 +250,9 @@ impl Newton {
         let scale = objective.step_scale();
         let mut energy = objective.value(z);
         if !energy.is_finite() {
+            let at = located(objective, z);
             return Err(Error::Inadmissible(format!(
-                "Newton start: objective = {energy}"
+                "Newton start: objective = {energy}{at}"
             )));
         }
         let initial_energy = energy;
@@ -213,14 +260,16 @@ impl Newton {
         let mut iterations = Vec::with_capacity(s.max_iterations);
         let mut termination = Termination::MaxIterations;
         let mut residual = f64::NAN;
+        let mut linear_solver_error = None;
         for _ in 0..s.max_iterations {
             let t0 = Instant::now();
             let h = objective.gradient_hessian(z, &mut self.g, s.projection)?;
             let assembly_time = t0.elapsed();
             if !self.g.iter().all(|v| v.is_finite()) {
-                return Err(Error::Inadmissible(
-                    "non-finite gradient at an accepted Newton iterate".into(),
-                ));
+                let at = located(objective, z);
+                return Err(Error::Inadmissible(format!(
+                    "non-finite gradient at an accepted Newton iterate{at}"
+                )));
             }
             let gradient_norm = self.g.iter().map(|v| v * v).sum::<f64>().sqrt();
             for (r, g) in self.rhs.iter_mut().zip(&self.g) {
@@ -228,8 +277,9 @@ impl Newton {
             }
             let linear = match self.solver.solve(h, &self.rhs, &mut self.d) {
                 Ok(info) => info,
-                Err(_) => {
+                Err(e) => {
                     termination = Termination::LinearSolverFailed;
+                    linear_solver_error = Some(e);
                     iterations.push(NewtonIteration {
                         energy,
                         gradient_norm,
@@ -368,6 +418,7 @@ impl Newton {
             initial_energy,
             final_energy: energy,
             time: start.elapsed(),
+            linear_solver_error,
         })
     }
 }

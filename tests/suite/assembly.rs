@@ -40,7 +40,7 @@ fn system() -> System {
         })
         .collect();
     sys.add_elements("anchors", anchors, stencils).unwrap();
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     sys.set_force(5, Vector3::new(1.0, 2.0, 3.0)).unwrap();
     sys.fix_vertex(0).unwrap();
     sys.fix_dof(1, 2).unwrap();

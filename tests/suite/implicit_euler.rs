@@ -130,7 +130,7 @@ fn angular_momentum_drift_of_backward_euler_is_first_order_in_h() {
 fn center_of_mass_follows_the_discrete_parabola() {
     let mut sys = block([3, 2, 2], 1e5, 0.3);
     let g = Vector3::new(0.0, 0.0, -9.81);
-    sys.set_gravity(g);
+    sys.set_gravity(g).unwrap();
     spin(
         &mut sys,
         Vector3::new(1.0, 0.0, 2.0),
@@ -166,7 +166,7 @@ fn center_of_mass_follows_the_discrete_parabola() {
 fn large_steps_on_a_stiff_block_stay_valid_and_decrease_the_energy() {
     for h in [1.0 / 30.0, 1.0] {
         let mut sys = block([4, 2, 2], 1e7, 0.45);
-        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
         // Clamp the x = 0 face; throw the free end violently downward
         // and twist it.
         for v in 0..sys.num_vertices() {
@@ -256,7 +256,7 @@ fn moving_targets_are_reached_and_eliminated() {
 #[test]
 fn heterogeneous_terms_block_falls_onto_a_barrier_ground() {
     let mut sys = block([2, 1, 1], 1e5, 0.3);
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     // Lift the block 5 cm above the ground.
     for z in sys.positions_mut().iter_mut().skip(2).step_by(3) {
         *z += 0.05;
@@ -302,7 +302,7 @@ fn steps_are_bit_identical_for_one_and_two_threads() {
             .unwrap();
         pool.install(|| {
             let mut sys = block([4, 3, 3], 1e5, 0.4);
-            sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+            sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
             for v in 0..sys.num_vertices() {
                 if sys.position(v).x == 0.0 {
                     sys.fix_vertex(v).unwrap();

@@ -244,7 +244,7 @@ fn chain() -> (System, f64, f64, [f64; 3]) {
         sys.set_mass(v, m).unwrap();
     }
     sys.fix_vertex(0).unwrap();
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     let spring = |a: usize, b: usize| {
         Spring::new(&[sys.position(a), sys.position(b)])
             .unwrap()
@@ -469,7 +469,7 @@ fn xpbd_chain_converges_to_rest_lengths_with_substeps() {
             .collect();
         sys.add_particles(&pts, 0.1).unwrap();
         sys.fix_vertex(0).unwrap();
-        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
         let indices: Vec<[usize; 2]> = (0..n - 1).map(|i| [i, i + 1]).collect();
         let rods: Vec<Distance> = indices
             .iter()
@@ -515,7 +515,7 @@ fn xpbd_compliant_constraint_settles_at_the_spring_stretch() {
                 .unwrap();
             sys.set_mass(1, m).unwrap();
             sys.fix_vertex(0).unwrap();
-            sys.set_gravity(Vector3::new(0.0, 0.0, -g));
+            sys.set_gravity(Vector3::new(0.0, 0.0, -g)).unwrap();
             let spring = Spring::new(&[Vector3::zeros(), Vector3::new(0.0, 0.0, -l)])
                 .unwrap()
                 .with_stiffness(k)
@@ -549,7 +549,7 @@ fn xpbd_ground_contact_stops_falling_particles_without_sticking() {
         1.0,
     )
     .unwrap();
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     let ground = HalfSpaceBarrier::new(Vector3::z(), 0.0, 0.01).unwrap();
     let mut xpbd = Xpbd::new(4, 1);
     xpbd.add_constraints("ground", vec![[0], [1]], vec![ground; 2])

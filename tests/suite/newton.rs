@@ -337,7 +337,7 @@ fn reference_chain() -> System {
         sys.set_mass(v, m).unwrap();
     }
     sys.fix_vertex(0).unwrap();
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     let pairs: Vec<[usize; 2]> = (0..4).map(|a| [a, a + 1]).collect();
     let springs = pairs
         .iter()
