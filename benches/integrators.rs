@@ -41,7 +41,7 @@ fn block() -> System {
             sys.fix_vertex(v).expect("in range");
         }
     }
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     sys
 }
 

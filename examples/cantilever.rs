@@ -39,7 +39,7 @@ fn beam(material: Corotated) -> Result<(System, TetMesh, Vec<usize>)> {
     }
     let mut sys = System::new();
     sys.add_tet_mesh("beam", &mesh, material, RHO)?;
-    sys.set_gravity(Vector3::new(0.0, 0.0, -G));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -G))?;
     let mut tip = Vec::new();
     for (v, p) in mesh.vertices.iter().enumerate() {
         if p.x == 0.0 {

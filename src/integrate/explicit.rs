@@ -146,7 +146,7 @@ impl Work {
 ///
 /// let mut sys = System::new();
 /// sys.add_particles(&[Vector3::zeros()], 2.0)?;
-/// sys.set_gravity(Vector3::new(0.0, 0.0, -10.0));
+/// sys.set_gravity(Vector3::new(0.0, 0.0, -10.0))?;
 /// let mut rk4 = RungeKutta::rk4();
 /// for _ in 0..10 {
 ///     rk4.step(&mut sys, 0.1)?;

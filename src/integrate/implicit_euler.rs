@@ -32,7 +32,7 @@ use crate::system::System;
 ///
 /// let mut sys = System::new();
 /// sys.add_particles(&[Vector3::zeros()], 2.0)?;
-/// sys.set_gravity(Vector3::new(0.0, 0.0, -10.0));
+/// sys.set_gravity(Vector3::new(0.0, 0.0, -10.0))?;
 /// let mut euler = ImplicitEuler::default();
 /// let report = euler.step(&mut sys, 0.1)?;
 /// assert!(report.converged);

@@ -314,4 +314,9 @@ impl Objective for BoundPotential<'_> {
     fn step_scale(&self) -> f64 {
         self.h
     }
+
+    fn locate_non_finite(&mut self, z: &[f64]) -> Option<String> {
+        self.embed(z);
+        self.system.locate_non_finite(self.x)
+    }
 }

@@ -263,7 +263,7 @@ fn newton_converges_across_the_fiber_switch() {
     let m = HolzapfelGasserOgden::new(lame, 5e4, 2.0, 0.05, Vector3::x()).unwrap();
     let mut sys = System::new();
     sys.add_tet_mesh("beam", &mesh, m, 1000.0).unwrap();
-    sys.set_gravity(Vector3::new(0.0, 0.0, -20.0));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -20.0)).unwrap();
     for (v, p) in mesh.vertices.iter().enumerate() {
         if p.x == 0.0 {
             sys.fix_vertex(v).unwrap();
@@ -347,7 +347,7 @@ fn a_helical_fiber_field_runs_through_implicit_euler() {
     uniform.add_tet_mesh("muscle", &mesh, base, rho).unwrap();
 
     for sys in [&mut built, &mut by_hand, &mut uniform] {
-        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
         for (v, p) in mesh.vertices.iter().enumerate() {
             if p.x == 0.0 {
                 sys.fix_vertex(v).unwrap();

@@ -27,7 +27,7 @@ fn jelly<M: EnergyDensity + Clone + 'static>(material: M) -> System {
             sys.fix_vertex(v).unwrap();
         }
     }
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     sys
 }
 
@@ -156,7 +156,7 @@ fn net<S: Stencil<2, 6> + 'static>(make: impl Fn(&[Vector3<f64>; 2]) -> S) -> Sy
     for i in 0..n {
         sys.fix_vertex(i + n * (n - 1)).unwrap();
     }
-    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     sys
 }
 

@@ -35,7 +35,7 @@ fn tip_deflection(k: usize, load_steps: usize) -> f64 {
     let lame = Lame::from_young_poisson(YOUNG, 0.0).unwrap();
     sys.add_tet_mesh("beam", &mesh, NeoHookean::new(lame), RHO)
         .unwrap();
-    sys.set_gravity(Vector3::new(0.0, 0.0, -G));
+    sys.set_gravity(Vector3::new(0.0, 0.0, -G)).unwrap();
     let mut tip = Vec::new();
     for (v, p) in mesh.vertices.iter().enumerate() {
         if p.x == 0.0 {

@@ -396,7 +396,7 @@ fn newton_solves_a_sagging_beam_with_each_stretch_model() {
         let mesh = tet_box([6, 2, 2], Vector3::new(3.0, 1.0, 1.0));
         let mut sys = System::new();
         sys.add_tet_mesh("beam", &mesh, m, 1000.0).unwrap();
-        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81));
+        sys.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
         for (v, p) in mesh.vertices.iter().enumerate() {
             if p.x == 0.0 {
                 sys.fix_vertex(v).unwrap();
