@@ -30,6 +30,10 @@
 //! | [`VolumePreservation`] | 4 | k (V − V̄)²/\|V̄\|, V signed | C = V − V̄, k_C = 2k/\|V̄\| |
 //! | [`Anchor`] | 1 | k/2 ‖x − p‖² | not translation invariant |
 //! | [`HalfSpaceBarrier`] | 1 | −κ (d − d̂)² ln(d/d̂), d = n·x − o | +∞ for d ≤ 0 |
+//! | [`PointTriangleDistance`] | 4 | s = d²(point, triangle), classified | — |
+//! | [`EdgeEdgeDistance`] | 4 | s = d²(edge, edge), classified | — |
+//! | [`PointTriangleBarrier`] | 4 | −κ (s − ŝ)² ln(s/ŝ), ŝ = d̂² | +∞ for s ≤ 0 |
+//! | [`EdgeEdgeBarrier`] | 4 | m(‖a × b‖²) · −κ (s − ŝ)² ln(s/ŝ) | mollified near parallel |
 
 mod anchor;
 mod arap;
@@ -37,12 +41,16 @@ mod area;
 mod corotated;
 mod dihedral_bending;
 mod distance;
+mod edge_edge_barrier;
+mod edge_edge_distance;
 mod half_space_barrier;
 mod holzapfel_gasser_ogden;
 mod linear_elastic;
 mod mooney_rivlin;
 mod neo_hookean;
 mod ogden;
+mod point_triangle_barrier;
+mod point_triangle_distance;
 mod spring;
 mod stable_neo_hookean;
 mod stvk;
@@ -55,12 +63,16 @@ pub use area::Area;
 pub use corotated::Corotated;
 pub use dihedral_bending::DihedralBending;
 pub use distance::Distance;
+pub use edge_edge_barrier::EdgeEdgeBarrier;
+pub use edge_edge_distance::EdgeEdgeDistance;
 pub use half_space_barrier::HalfSpaceBarrier;
 pub use holzapfel_gasser_ogden::HolzapfelGasserOgden;
 pub use linear_elastic::LinearElastic;
 pub use mooney_rivlin::MooneyRivlin;
 pub use neo_hookean::NeoHookean;
 pub use ogden::Ogden;
+pub use point_triangle_barrier::PointTriangleBarrier;
+pub use point_triangle_distance::PointTriangleDistance;
 pub use spring::Spring;
 pub use stable_neo_hookean::StableNeoHookean;
 pub use stvk::StVK;

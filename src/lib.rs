@@ -42,6 +42,7 @@
 //! | minimize | Newton + line search on an objective, plain reports | [`solve`] ([`newton`], [`line_search`], [`report`]) |
 //! | integrate in time | variational implicit Euler, quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD | [`integrate`] ([`implicit_euler`], [`quasi_static`], [`linearized_implicit_euler`], [`explicit`], [`xpbd`]) |
 //! | or: material points | explicit MLS-MPM driven by the same ψ(F) | [`mpm`] |
+//! | contact | IPC barriers on point–triangle and edge–edge distances, CCD, broad phase | [`contact`] |
 //! | look at it | ParaView/Blender frames, PNG snapshots (feature `render`, on by default) | [`mesh`], `render` |
 //!
 //! The flat paths of earlier versions (`ergon::density`, `ergon::newton`, …) are re-exports of
@@ -72,7 +73,7 @@
 //! | `integrate` | `assemble`, `energy::constraint`, `energy::stencil`, `linalg`, `solve` |
 //! | `check` | `ad`, `element`, `energy`, `linalg` |
 //! | `render` | `mesh` |
-//! | `contact` | `ad`, `assemble`, `element`, `energy`, `linalg`, `mesh` |
+//! | `contact` | `ad`, `assemble`, `element`, `energies`, `energy`, `integrate`, `linalg`, `mesh`, `solve` |
 //! | `mpm` | `ad`, `element`, `energy`, `energies` (the FEM ground as a collider), `integrate`, `linalg`, `mesh`, `render` (particle splats), `solve` |
 //!
 //! So energies and the energy traits see nothing of meshes, assembly, solvers or time
@@ -99,6 +100,7 @@
 pub mod ad;
 pub mod assemble;
 pub mod check;
+pub mod contact;
 pub mod element;
 #[path = "../energies/mod.rs"]
 pub mod energies;
@@ -148,6 +150,15 @@ pub mod prelude {
     pub use crate::anisotropic::{AnisotropicDensity, FiberInvariants, Fibers};
     pub use crate::constraint::{Constraint, ConstraintKind};
     pub use crate::density::{EnergyDensity, EnergyDensityExt};
+    pub use crate::energy::barrier::{
+        barrier_in_subspace, cross_norm_squared_derivatives, edge_edge_mollifier, ipc_barrier,
+        ipc_barrier_value, project_coords, project_in_basis, squared_activation,
+    };
+    pub use crate::energy::closest_point::{
+        edge_edge_type, point_triangle_type, squared_distance, squared_distance_gradient,
+        squared_distance_kernel, squared_distance_subspace, DistanceType, SquaredDistanceKernel,
+        SubspaceKernel,
+    };
     pub use crate::error::{positive_parameter, Error, Result};
     pub use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
     pub use crate::isotropic::{Invariants, IsotropicDensity};

@@ -3,6 +3,8 @@
 //! Lamé parameters.
 
 pub mod anisotropic;
+pub mod barrier;
+pub mod closest_point;
 pub mod constraint;
 pub mod density;
 pub mod evaluation;

@@ -31,6 +31,7 @@ mod adversarial;
 mod anisotropic;
 mod assembly;
 mod check;
+mod contact;
 mod elements;
 mod fused;
 mod implicit_euler;
