@@ -42,6 +42,17 @@ pub fn gather(x: &[f64], pair: &[usize; 4]) -> [Vector3<f64>; 4] {
     pair.map(|v| vertex(x, v))
 }
 
+/// The box [lo, hi] grown by `margin` on every side (no allocation: the
+/// broad phase builds one per primitive per call).
+#[inline]
+fn grown(lo: Vector3<f64>, hi: Vector3<f64>, margin: f64) -> Aabb {
+    let m = Vector3::repeat(margin);
+    Aabb {
+        min: lo - m,
+        max: hi + m,
+    }
+}
+
 /// Candidate pairs whose boxes overlap. `boxes(vertices)` gives the box of
 /// a primitive from its vertex indices.
 fn candidates(surface: &ContactSurface, boxes: impl Fn(&[usize]) -> Aabb + Sync) -> Pairs {
@@ -81,38 +92,87 @@ fn candidates(surface: &ContactSurface, boxes: impl Fn(&[usize]) -> Aabb + Sync)
 /// superset of the pairs closer than d̂).
 pub fn proximity_candidates(surface: &ContactSurface, x: &[f64], d_hat: f64) -> Pairs {
     candidates(surface, |vs| {
-        let p: Vec<Vector3<f64>> = vs.iter().map(|&v| vertex(x, v)).collect();
-        Aabb::of(&p, 0.5 * d_hat)
+        let (mut lo, mut hi) = (vertex(x, vs[0]), vertex(x, vs[0]));
+        for &v in &vs[1..] {
+            let p = vertex(x, v);
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        }
+        grown(lo, hi, 0.5 * d_hat)
     })
 }
 
 /// Broad phase for motion along `x + t dx`, t ∈ [0, 1]: pairs whose swept
 /// boxes overlap.
 pub fn swept_candidates(surface: &ContactSurface, x: &[f64], dx: &[f64]) -> Pairs {
+    swept_candidates_within(surface, x, dx, 0.0)
+}
+
+/// Pairs whose swept boxes along `x + t dx`, t ∈ [0, 1], grown by
+/// `margin`, overlap: with `margin` = d̂/2 a superset of the pairs closer
+/// than d̂ at any point of the segment (and of the pairs that may touch on
+/// it).
+pub fn swept_candidates_within(
+    surface: &ContactSurface,
+    x: &[f64],
+    dx: &[f64],
+    margin: f64,
+) -> Pairs {
     candidates(surface, |vs| {
-        let mut p = Vec::with_capacity(2 * vs.len());
+        let (mut lo, mut hi) = (vertex(x, vs[0]), vertex(x, vs[0]));
         for &v in vs {
-            let a = vertex(x, v);
-            p.push(a);
-            p.push(a + vertex(dx, v));
+            let (a, b) = (vertex(x, v), vertex(x, v) + vertex(dx, v));
+            lo = lo.inf(&a).inf(&b);
+            hi = hi.sup(&a).sup(&b);
         }
-        Aabb::of(&p, 0.0)
+        grown(lo, hi, margin)
     })
 }
 
-/// Narrow phase: the pairs of `candidates` with squared distance < d̂².
+/// `true` when the boxes of the vertices `v[..split]` and `v[split..]` are
+/// at least `d` apart along some axis (then so are the primitives).
+#[inline]
+fn separated(v: &[Vector3<f64>; 4], split: usize, d: f64) -> bool {
+    (0..3).any(|i| {
+        let (mut lo_a, mut hi_a) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut lo_b, mut hi_b) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (k, p) in v.iter().enumerate() {
+            if k < split {
+                lo_a = lo_a.min(p[i]);
+                hi_a = hi_a.max(p[i]);
+            } else {
+                lo_b = lo_b.min(p[i]);
+                hi_b = hi_b.max(p[i]);
+            }
+        }
+        lo_b - hi_a >= d || lo_a - hi_b >= d
+    })
+}
+
+/// Narrow phase: the pairs of `candidates` with squared distance < d̂²
+/// (pairs whose primitive boxes are ≥ d̂ apart are skipped unclassified).
 pub fn active_pairs(candidates: &Pairs, x: &[f64], d_hat: f64) -> Pairs {
     let s_hat = d_hat * d_hat;
-    let keep = |pairs: &[[usize; 4]], dist2: fn(&[Vector3<f64>; 4]) -> f64| -> Vec<[usize; 4]> {
+    let keep = |pairs: &[[usize; 4]],
+                split: usize,
+                dist2: fn(&[Vector3<f64>; 4]) -> f64|
+     -> Vec<[usize; 4]> {
         pairs
             .par_iter()
-            .filter(|p| dist2(&gather(x, p)) < s_hat)
+            .filter(|p| {
+                let v = gather(x, p);
+                !separated(&v, split, d_hat) && dist2(&v) < s_hat
+            })
             .copied()
             .collect()
     };
     Pairs {
-        point_triangle: keep(&candidates.point_triangle, point_triangle_squared_distance),
-        edge_edge: keep(&candidates.edge_edge, edge_edge_squared_distance),
+        point_triangle: keep(
+            &candidates.point_triangle,
+            1,
+            point_triangle_squared_distance,
+        ),
+        edge_edge: keep(&candidates.edge_edge, 2, edge_edge_squared_distance),
     }
 }
 

@@ -1,7 +1,9 @@
 //! Implicit Euler with IPC contact: Newton on the incremental potential plus
 //! the contact barrier, every line search capped by CCD.
 
-use super::collisions::{min_squared_distance, Pairs};
+use super::collisions::{
+    active_pairs, max_step_over, min_squared_distance, swept_candidates_within, Pairs,
+};
 use super::hessian::{ContactHessian, ContactHessianStats};
 use super::ipc::IpcContact;
 use super::stiffness::{initial_stiffness, stiffness_bounds, update_stiffness};
@@ -24,7 +26,17 @@ pub struct ContactWorkspace {
     pair_hessians: Vec<f64>,
     free: Vec<usize>,
     reduced: Vec<usize>,
+    /// The line-search segment of the last `max_step` (full coordinates):
+    /// start, direction, and the candidates of its swept boxes grown by
+    /// d̂/2 + [`SEGMENT_SLACK`], which contain every pair closer than d̂ at
+    /// any point of it. `None` before the first `max_step` of a solve.
+    segment: Option<(Vec<f64>, Vec<f64>, Pairs)>,
 }
+
+/// Per-coordinate distance (relative to d̂) within which a point counts as
+/// on the cached line-search segment; the candidate boxes are grown by as
+/// much, so the pairs found are exact.
+const SEGMENT_SLACK: f64 = 1e-6;
 
 /// The incremental potential plus the IPC barrier,
 /// e(z) = w/2 ‖x − x̂‖²_M + W(x) + B(x), over the free DOFs z; its
@@ -67,6 +79,7 @@ impl<'a> ContactPotential<'a> {
         for (i, &d) in free.iter().enumerate() {
             work.reduced[d] = i;
         }
+        work.segment = None;
         Self {
             ip,
             contact,
@@ -94,6 +107,46 @@ impl<'a> ContactPotential<'a> {
     pub fn positions(&self) -> &[f64] {
         &self.work.x
     }
+
+    /// The pairs closer than d̂ at the embedded point: the narrow phase over
+    /// the cached candidates of the line-search segment when the point is
+    /// on it (Newton's trial points and the accepted iterate), else the full
+    /// broad + narrow phase. Both give the same pairs.
+    fn active(&self) -> Pairs {
+        let x = &self.work.x;
+        if let Some((x0, dx, candidates)) = &self.work.segment {
+            let slack = SEGMENT_SLACK * self.contact.d_hat();
+            if on_segment(x, x0, dx, slack) {
+                return active_pairs(candidates, x, self.contact.d_hat());
+            }
+        }
+        self.contact.active(x)
+    }
+}
+
+/// Whether `x` is within `slack` (per coordinate) of x0 + α dx for some
+/// α ∈ [0, 1] (α from the coordinate that moves most).
+fn on_segment(x: &[f64], x0: &[f64], dx: &[f64], slack: f64) -> bool {
+    let (k, big) =
+        dx.iter().enumerate().fold(
+            (0, 0.0f64),
+            |(k, m), (i, v)| {
+                if v.abs() > m {
+                    (i, v.abs())
+                } else {
+                    (k, m)
+                }
+            },
+        );
+    let alpha = if big > 0.0 {
+        ((x[k] - x0[k]) / dx[k]).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    x.iter()
+        .zip(x0)
+        .zip(dx)
+        .all(|((xi, ai), di)| (xi - (ai + alpha * di)).abs() <= slack)
 }
 
 /// Adds the per-pair gradients in `work.pair_gradients` to the free-DOF
@@ -127,13 +180,14 @@ impl Objective for ContactPotential<'_> {
             return e;
         }
         self.embed(z);
-        e + self.contact.energy(&self.work.x)
+        let pairs = self.active();
+        e + self.contact.energy_over(&pairs, &self.work.x)
     }
 
     fn gradient(&mut self, z: &[f64], g: &mut [f64]) {
         self.ip.gradient(z, g);
         self.embed(z);
-        let pairs = self.contact.active(&self.work.x);
+        let pairs = self.active();
         let mut grads = std::mem::take(&mut self.work.pair_gradients);
         self.contact.gradients(&pairs, &self.work.x, &mut grads);
         self.work.pair_gradients = grads;
@@ -150,7 +204,7 @@ impl Objective for ContactPotential<'_> {
         if let Some(f) = self.observer.as_mut() {
             f(&self.work.x);
         }
-        let pairs = self.contact.active(&self.work.x);
+        let pairs = self.active();
         let (mut grads, mut hess) = (
             std::mem::take(&mut self.work.pair_gradients),
             std::mem::take(&mut self.work.pair_hessians),
@@ -188,12 +242,30 @@ impl Objective for ContactPotential<'_> {
 
     /// The CCD bound: the largest α ∈ [0, 1] such that no surface pair
     /// touches between z and z + α d (additive CCD).
+    ///
+    /// Its swept broad phase (boxes grown by d̂/2) is kept: the pairs of the
+    /// line search's trial points and of the accepted iterate are then found
+    /// by the narrow phase alone.
     fn max_step(&mut self, z: &[f64], d: &[f64]) -> f64 {
         self.embed(z);
         for (&dof, &di) in self.work.free.iter().zip(d) {
             self.work.dx[dof] = di;
         }
-        self.contact.max_step(&self.work.x, &self.work.dx)
+        let d_hat = self.contact.d_hat();
+        let margin = 0.5 * d_hat + 2.0 * SEGMENT_SLACK * d_hat;
+        let (mut x0, mut dx) = self
+            .work
+            .segment
+            .take()
+            .map_or_else(Default::default, |(a, b, _)| (a, b));
+        x0.clear();
+        x0.extend_from_slice(&self.work.x);
+        dx.clear();
+        dx.extend_from_slice(&self.work.dx);
+        let candidates = swept_candidates_within(self.contact.surface(), &x0, &dx, margin);
+        let alpha = max_step_over(&candidates, &x0, &dx, &self.contact.ccd);
+        self.work.segment = Some((x0, dx, candidates));
+        alpha
     }
 }
 

@@ -908,3 +908,33 @@ fn intersection_checker_detects_crossings() {
         Some((0, 1))
     );
 }
+
+/// The line search's shortcut: the narrow phase over the swept candidates
+/// of a segment (boxes grown by d̂/2) finds exactly the pairs of the full
+/// broad + narrow phase at every point of the segment.
+#[test]
+fn segment_candidates_find_every_active_pair() {
+    use ergon::contact::collisions::{active_pairs, swept_candidates_within};
+    let d_hat = 0.02;
+    let mesh = blocks(2, 0.2, &[Vector3::zeros(), Vector3::new(0.05, -0.03, 0.25)]);
+    let surface = ContactSurface::from_tet_mesh(&mesh, 0);
+    let x: Vec<f64> = mesh.vertices.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    let contact = IpcContact::new(surface.clone(), &x, d_hat).unwrap();
+    // The upper block falls by 6 cm and tilts: it passes within d̂.
+    let nv = mesh.vertices.len();
+    let mut dx = vec![0.0; x.len()];
+    for v in nv / 2..nv {
+        dx[3 * v + 2] = -0.06 + 0.02 * mesh.vertices[v].x;
+        dx[3 * v] = 0.01;
+    }
+    let candidates = swept_candidates_within(&surface, &x, &dx, 0.5 * d_hat);
+    let mut seen = 0;
+    for k in 0..=40 {
+        let t = k as f64 / 40.0 * 0.8;
+        let xt: Vec<f64> = x.iter().zip(&dx).map(|(a, d)| a + t * d).collect();
+        let full = contact.active(&xt);
+        assert_eq!(active_pairs(&candidates, &xt, d_hat), full, "t = {t}");
+        seen += full.len();
+    }
+    assert!(seen > 0, "the blocks come within d̂");
+}
