@@ -13,11 +13,24 @@
 //! `ERGON_STEP_SIZES` (default 20), `ERGON_STEP_SOLVERS` (default
 //! `cholesky,pcg,auto`), `ERGON_STEP_THREADS` (default `1,2`); an empty
 //! `ERGON_BENCH_SIZES=` skips the first group.
+//!
+//! Group `vbd`: one 1/60 s frame from rest of the same cube with Vertex
+//! Block Descent ([`Vbd`]) per sweep count (`ERGON_VBD_SWEEPS`, default
+//! `10,100`), Chebyshev ρ (`ERGON_VBD_RHO`, default `0,0.9`) and thread
+//! count (`ERGON_VBD_THREADS`, default `1,2`); before timing, it prints the
+//! displacement error ‖x_vbd − x_newton‖/‖x_newton − x₀‖ against the
+//! converged Newton step (tolerance 10⁻⁹) and the final ‖∇e‖.
+//! `ERGON_VBD_GUESS` picks the initial guess (default `adaptive`);
+//! `ERGON_VBD_DUMP=path` writes the Newton reference positions for
+//! `benches/peers/newton_vbd.py --reference path` (NVIDIA newton's
+//! `SolverVBD` on the same mesh). `ERGON_VBD_SIZES=` (empty) skips the
+//! group; `ERGON_STEP_SIZES=` skips `implicit_step`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use ergon::assembly::Assembly;
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
+use ergon::integrate::vbd::{InitialGuess, Vbd, VbdSettings};
 use ergon::integrator::Integrator;
 use ergon::linear_solver::{Auto, Cholesky, LinearSolver, Pcg};
 use ergon::mesh::tet_box;
@@ -237,5 +250,109 @@ fn bench_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_step);
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// `ERGON_VBD_GUESS`: `adaptive` (default), `inertia`, `prediction` or `current`.
+fn guess() -> InitialGuess {
+    match std::env::var("ERGON_VBD_GUESS").as_deref() {
+        Ok("inertia") => InitialGuess::Inertia,
+        Ok("prediction") => InitialGuess::Prediction,
+        Ok("current") => InitialGuess::Current,
+        _ => InitialGuess::Adaptive,
+    }
+}
+
+fn bench_vbd(c: &mut Criterion) {
+    let mut group = c.benchmark_group("vbd");
+    group
+        .sample_size(10)
+        .sampling_mode(criterion::SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(3));
+    let h = 1.0 / 60.0;
+    for n in list("ERGON_VBD_SIZES", "20") {
+        let n: usize = n.parse().unwrap();
+        let tets = 6 * n * n * n;
+        let rest = cube(n);
+        let x0 = rest.positions().to_vec();
+        // The converged Newton step from rest (the reference).
+        let mut newton_sys = cube(n);
+        let mut euler = ImplicitEuler::with_settings(NewtonSettings {
+            tolerance: 1e-9,
+            ..NewtonSettings::default()
+        });
+        let t = Instant::now();
+        let r = euler.step(&mut newton_sys, h).unwrap();
+        let newton = r.newton.as_ref().unwrap();
+        eprintln!(
+            "{tets} tets: converged Newton step (tolerance 1e-9) {:.3?}, {} Newton its, converged {}, ‖x_newton − x₀‖ = {:.4e}",
+            t.elapsed(),
+            newton.num_iterations(),
+            r.converged,
+            distance(newton_sys.positions(), &x0)
+        );
+        let reference = newton_sys.positions().to_vec();
+        if let Ok(path) = std::env::var("ERGON_VBD_DUMP") {
+            // For benches/peers/newton_vbd.py --reference: one vertex per line.
+            let text: String = reference
+                .chunks(3)
+                .map(|p| format!("{:.17e} {:.17e} {:.17e}\n", p[0], p[1], p[2]))
+                .collect();
+            std::fs::write(&path, text).unwrap();
+        }
+        let scale = distance(&reference, &x0);
+        for sweeps in list("ERGON_VBD_SWEEPS", "10,100") {
+            let sweeps: usize = sweeps.parse().unwrap();
+            for rho in list("ERGON_VBD_RHO", "0,0.9") {
+                let rho: f64 = rho.parse().unwrap();
+                for threads in list("ERGON_VBD_THREADS", "1,2") {
+                    let threads: usize = threads.parse().unwrap();
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap();
+                    let mut vbd = Vbd::new(VbdSettings {
+                        initial_guess: guess(),
+                        ..VbdSettings::new(sweeps, rho)
+                    });
+                    let mut sys = cube(n);
+                    let t = Instant::now();
+                    let r = pool.install(|| vbd.advance(&mut sys, h).unwrap());
+                    eprintln!(
+                        "{tets} tets, VBD {sweeps} sweeps, rho {rho}, {threads} thr: first frame {:.3?}, error vs Newton {:.2}%, {r}",
+                        t.elapsed(),
+                        100.0 * distance(sys.positions(), &reference) / scale
+                    );
+                    let id = BenchmarkId::new(
+                        format!("{sweeps}sweeps/rho{rho}"),
+                        format!("{tets}tets/{threads}thr"),
+                    );
+                    group.bench_function(id, |b| {
+                        b.iter_custom(|iters| {
+                            let mut total = Duration::ZERO;
+                            for _ in 0..iters {
+                                sys.positions_mut().copy_from_slice(rest.positions());
+                                sys.velocities_mut().fill(0.0);
+                                sys.set_time(0.0);
+                                let t = Instant::now();
+                                pool.install(|| vbd.advance(&mut sys, h).unwrap());
+                                total += t.elapsed();
+                            }
+                            total
+                        })
+                    });
+                }
+            }
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_step, bench_vbd);
 criterion_main!(benches);

@@ -10,6 +10,12 @@ use crate::prelude::*;
 /// P = μ(F − F⁻ᵀ) + λ ln J F⁻ᵀ and
 /// ∂P_ij/∂F_kl = μ δᵢₖδⱼₗ + (μ − λ ln J) F⁻¹ₗᵢ F⁻¹ⱼₖ + λ F⁻¹ⱼᵢ F⁻¹ₗₖ.
 ///
+/// One vertex's blocks (for VBD) have a closed form too: J is affine in
+/// each single vertex, so with u = F⁻ᵀ g (g the vertex's shape gradient)
+/// ∂ ln J = u and ∂² ln J = −u uᵀ, P g = μ F g + (λ ln J − μ) u and the
+/// block is μ |g|² I + (μ + λ − λ ln J) u uᵀ (exact; a projected block is
+/// the contraction of the projected tangent).
+///
 /// Inverted or flat states (J ≤ 0) are inadmissible: ψ = +∞ there, and the
 /// closed-form P and tangent return zeros (as AD of the constant does).
 /// Scale-safe: ln J is a log of products ([`ln_det`]), so F = 10¹⁵⁰ I or
@@ -59,6 +65,40 @@ impl EnergyDensity for NeoHookean {
                     hessian,
                 }
             }
+        }
+    }
+
+    /// One vertex's blocks: the closed form in the type docs for the exact
+    /// block, the default contraction of the projected tangent otherwise.
+    fn evaluate_vertex<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        g: &SVector<f64, D>,
+        projection: Projection,
+    ) -> Evaluation<SVector<f64, D>, SMatrix<f64, D, D>> {
+        if projection != Projection::None {
+            return self.vertex_from_tangent::<D, DD>(f, g, projection);
+        }
+        // As `evaluate`: ln J as a log of products, +∞ beyond f64.
+        let Some((ln_j, f_inv)) = ln_det(f).zip(inverse(f)) else {
+            return Evaluation::value_only(f64::INFINITY);
+        };
+        let Lame { mu, lambda, .. } = self.lame;
+        let u = f_inv.transpose() * g;
+        let mut hessian = u * u.transpose() * (mu + lambda - lambda * ln_j);
+        for i in 0..D {
+            hessian[(i, i)] += mu * g.norm_squared();
+        }
+        let mut gradient = f * g * mu + u * (lambda * ln_j - mu);
+        let value = overflow_to_inadmissible(
+            self.psi_from(f, ln_j),
+            &mut [gradient.as_mut_slice(), hessian.as_mut_slice()],
+            || finite_entries(f),
+        );
+        Evaluation {
+            value,
+            gradient,
+            hessian,
         }
     }
 }

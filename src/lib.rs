@@ -40,7 +40,7 @@
 //! | assemble | the system, its terms; sparse, parallel, pattern built once | [`assemble`] ([`system`], [`term`], [`assembly`]) |
 //! | linear algebra | PSD projection, sparse Cholesky and PCG | [`linalg`] ([`projection`], [`linear_solver`]) |
 //! | minimize | Newton + line search on an objective, plain reports | [`solve`] ([`newton`], [`line_search`], [`report`]) |
-//! | integrate in time | variational implicit Euler, quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD | [`integrate`] ([`implicit_euler`], [`quasi_static`], [`linearized_implicit_euler`], [`explicit`], [`xpbd`]) |
+//! | integrate in time | variational implicit Euler, quasi-statics, linearized implicit Euler, explicit Euler/symplectic/midpoint/RK2/RK4, XPBD; Vertex Block Descent on the implicit potential | [`integrate`] ([`implicit_euler`], [`quasi_static`], [`linearized_implicit_euler`], [`explicit`], [`xpbd`], [`vbd`]) |
 //! | or: material points | explicit MLS-MPM driven by the same ψ(F) | [`mpm`] |
 //! | contact | IPC barriers on point–triangle and edge–edge distances, CCD, broad phase | [`contact`] |
 //! | look at it | ParaView/Blender frames, PNG snapshots (feature `render`, on by default) | [`mesh`], `render` |
@@ -123,7 +123,7 @@ pub use energy::{
     anisotropic, constraint, density, evaluation, isotropic, lame, math, scalar, stencil, stretch,
 };
 pub use integrate::{
-    explicit, implicit_euler, integrator, linearized_implicit_euler, quasi_static, xpbd,
+    explicit, implicit_euler, integrator, linearized_implicit_euler, quasi_static, vbd, xpbd,
 };
 pub use linalg::{linear_solver, projection};
 pub use solve::{line_search, newton, report};
@@ -131,7 +131,7 @@ pub use solve::{line_search, newton, report};
 pub use anisotropic::{AnisotropicDensity, FiberInvariants, Fibers};
 pub use density::{EnergyDensity, EnergyDensityExt};
 pub use error::{Error, Result};
-pub use evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
+pub use evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation, VertexEvaluation};
 pub use isotropic::{Invariants, IsotropicDensity};
 pub use lame::Lame;
 pub use per_element::TetInfo;
@@ -160,7 +160,9 @@ pub mod prelude {
         SubspaceKernel,
     };
     pub use crate::error::{positive_parameter, Error, Result};
-    pub use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
+    pub use crate::evaluation::{
+        DensityEvaluation, Evaluation, Need, StencilEvaluation, VertexEvaluation,
+    };
     pub use crate::isotropic::{Invariants, IsotropicDensity};
     pub use crate::lame::Lame;
     pub use crate::math::*;
@@ -204,6 +206,7 @@ pub mod sim {
         pub use crate::quasi_static::QuasiStatic;
         pub use crate::report::StepReport;
         pub use crate::system::System;
+        pub use crate::vbd::{Vbd, VbdSettings};
         pub use crate::xpbd::Xpbd;
     }
 }

@@ -1,12 +1,13 @@
 //! Bit-identical results for 1, 2 and 3 threads at a size where every
 //! parallel code path splits (≥ 20k tets): implicit Euler with each linear
-//! solver, and the quasi-static solve.
+//! solver, the quasi-static solve, and Vertex Block Descent.
 //!
 //! Ignored by default (minutes): `.ci/run` runs it in the test profile with
 //! `cargo test --test determinism -- --ignored` (`--release` is faster locally).
 
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
+use ergon::integrate::vbd::{Vbd, VbdSettings};
 use ergon::integrator::Integrator;
 use ergon::linear_solver::{Auto, Cholesky, LinearSolver, Pcg};
 use ergon::mesh::tet_box;
@@ -115,4 +116,24 @@ fn quasi_static_is_bit_identical_for_1_2_3_threads() {
             })
         });
     }
+}
+
+#[test]
+#[ignore = "release test (20k tets): cargo test --release --test determinism -- --ignored"]
+fn vbd_is_bit_identical_for_1_2_3_threads() {
+    assert_identical("vbd", |threads| {
+        in_pool(threads, || {
+            let mut sys = cube();
+            // Chebyshev on, and the adaptive guess with history on step 2.
+            let mut vbd = Vbd::new(VbdSettings::new(4, 0.9));
+            for _ in 0..2 {
+                vbd.step(&mut sys, 1.0 / 60.0).unwrap();
+            }
+            sys.positions()
+                .iter()
+                .chain(sys.velocities())
+                .map(|v| v.to_bits())
+                .collect()
+        })
+    });
 }

@@ -21,7 +21,7 @@
 //! stencil, evaluated with rayon.
 
 use crate::error::{Error, Result};
-use crate::evaluation::Need;
+use crate::evaluation::{Need, VertexEvaluation};
 use crate::projection::Projection;
 use crate::stencil::{AssertCoords, Stencil};
 use nalgebra::Vector3;
@@ -89,6 +89,28 @@ pub trait Term: Send + Sync {
     /// default reports nothing.
     fn locate_non_finite(&self, x: &[f64]) -> Option<(usize, String)> {
         let _ = x;
+        None
+    }
+
+    /// Element `element`'s energy and the blocks of its local vertex `local`
+    /// (coordinates `3 local .. 3 local + 3` in [`dofs`](Self::dofs) order):
+    /// ∂Wₑ/∂x_v and the 3 × 3 diagonal block ∂²Wₑ/∂x_v² of the element
+    /// Hessian projected as `projection` says. This is what a per-vertex
+    /// solver ([`Vbd`](crate::integrate::vbd::Vbd)) sums over the elements
+    /// around a vertex. `None` (the default) when the term has no per-element
+    /// evaluation; [`Elements`] answers with [`Stencil::evaluate_vertex`]
+    /// (by default the block of the same fused [`Stencil::evaluate`] as
+    /// [`hessians`](Self::hessians)), so every stencil and material
+    /// supports it. The value is `+∞`, the blocks zero, where the element
+    /// is inadmissible.
+    fn vertex_block(
+        &self,
+        x: &[f64],
+        element: usize,
+        local: usize,
+        projection: Projection,
+    ) -> Option<VertexEvaluation> {
+        let _ = (x, element, local, projection);
         None
     }
 }
@@ -317,6 +339,20 @@ impl<S: Stencil<N, K>, const N: usize, const K: usize> Term for Elements<S, N, K
                 g.copy_from_slice(e.gradient.as_slice());
                 pack_lower(&e.hessian, h);
             });
+    }
+
+    fn vertex_block(
+        &self,
+        x: &[f64],
+        element: usize,
+        local: usize,
+        projection: Projection,
+    ) -> Option<VertexEvaluation> {
+        Some(self.stencils[element].evaluate_vertex(
+            &gather_vertices(x, &self.indices[element]),
+            local,
+            projection,
+        ))
     }
 }
 

@@ -12,6 +12,7 @@ use crate::density::EnergyDensity;
 use crate::error::{ensure_finite, Error, Result};
 use crate::evaluation::{Evaluation, Need};
 use crate::math::{det, inverse, AssertDim, AssertSquare};
+use crate::projection::Projection;
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector};
 
@@ -90,6 +91,27 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
                 gradient: self.gradient(&e.gradient),
                 hessian: self.hessian(&e.hessian),
             },
+        }
+    }
+
+    /// W, ∂W/∂x_a = V P g_a and ∂²W/∂x_a² = V Σⱼₗ Ã[(·,j),(·,l)] g_aj g_al
+    /// for ONE vertex `a`, from one
+    /// [`material.evaluate_vertex`](EnergyDensity::evaluate_vertex) (the
+    /// diagonal block of [`hessian`](Self::hessian) without forming the
+    /// others).
+    #[inline]
+    pub fn evaluate_vertex<M: EnergyDensity, const DD: usize>(
+        &self,
+        material: &M,
+        f: &SMatrix<f64, D, D>,
+        a: usize,
+        projection: Projection,
+    ) -> Evaluation<SVector<f64, D>, SMatrix<f64, D, D>> {
+        let e = material.evaluate_vertex::<D, DD>(f, &self.grads[a], projection);
+        Evaluation {
+            value: e.value * self.measure,
+            gradient: e.gradient * self.measure,
+            hessian: e.hessian * self.measure,
         }
     }
 

@@ -2,7 +2,8 @@
 
 use crate::density::EnergyDensity;
 use crate::error::Result;
-use crate::evaluation::{Need, StencilEvaluation};
+use crate::evaluation::{Need, StencilEvaluation, VertexEvaluation};
+use crate::projection::Projection;
 use crate::scalar::Real;
 use crate::simplex::Simplex;
 use crate::stencil::Stencil;
@@ -82,5 +83,21 @@ impl<M: EnergyDensity> Stencil<4, 12> for Tet4<M> {
     fn evaluate(&self, x: &[Vector3<f64>; 4], need: Need) -> StencilEvaluation<12> {
         self.simplex
             .evaluate::<M, 9, 12>(&self.material, &self.deformation_gradient(x), need)
+    }
+
+    /// Vertex `a`'s blocks from the same material call: V P g_a and
+    /// V Σⱼₗ Ã[(·,j),(·,l)] g_aj g_al, without the other 15 blocks.
+    fn evaluate_vertex(
+        &self,
+        x: &[Vector3<f64>; 4],
+        a: usize,
+        projection: Projection,
+    ) -> VertexEvaluation {
+        self.simplex.evaluate_vertex::<M, 9>(
+            &self.material,
+            &self.deformation_gradient(x),
+            a,
+            projection,
+        )
     }
 }

@@ -1,11 +1,11 @@
 //! Hyperelastic energy densities ψ(F).
 
 use crate::ad;
-use crate::evaluation::{DensityEvaluation, Need};
+use crate::evaluation::{DensityEvaluation, Evaluation, Need};
 use crate::math::AssertDim;
 use crate::projection::Projection;
 use crate::scalar::Real;
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 /// A hyperelastic strain-energy density ψ(F): energy per unit rest volume
 /// as a function of the deformation gradient F = ∂x/∂X.
@@ -25,8 +25,10 @@ use nalgebra::SMatrix;
 ///   ([`crate::projection::project_symmetric`]). A hand-coded material
 ///   overrides this single method, sharing J, F⁻¹, … between the parts.
 ///
-/// There is nothing else to override, so a material cannot get a slow path
-/// by forgetting a method: the conveniences `first_piola`, `tangent`,
+/// Apart from [`evaluate_vertex`](Self::evaluate_vertex) (one vertex's
+/// blocks for per-vertex solvers, by default from `evaluate`), there is
+/// nothing else to override, so a material cannot get a slow path by
+/// forgetting a method: the conveniences `first_piola`, `tangent`,
 /// `psi_stress_tangent` and `projected_tangent` live in [`EnergyDensityExt`]
 /// (implemented for every density, not overridable) and all go through
 /// `evaluate`. An explicit or MPM path that needs only P calls
@@ -89,12 +91,71 @@ pub trait EnergyDensity: Send + Sync {
     {
         ad::evaluate(self, f, need)
     }
+
+    /// ψ with P and the tangent contracted with one shape-function gradient
+    /// `g`: P g and the D × D block Σⱼₗ Ã[(i + D j, k + D l)] gⱼ gₗ of the
+    /// tangent Ã projected as `projection` says. Times the rest measure
+    /// these are a linear element's ∂W/∂x_a and ∂²W/∂x_a² for the vertex
+    /// whose shape gradient is g: what a per-vertex solver
+    /// ([`Vbd`](crate::integrate::vbd::Vbd)) needs. The default contracts
+    /// [`evaluate`](Self::evaluate)`(f, Need::Hessian(projection))`
+    /// ([`EnergyDensityExt::vertex_from_tangent`]), so every density
+    /// supports it; a hand-coded material may override it
+    /// with a cheaper closed form that agrees to round-off (this is the one
+    /// exception to "one override": forgetting it costs VBD speed, never
+    /// correctness). +∞ with zero blocks where ψ is.
+    fn evaluate_vertex<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        g: &SVector<f64, D>,
+        projection: Projection,
+    ) -> Evaluation<SVector<f64, D>, SMatrix<f64, D, D>>
+    where
+        Self: Sized,
+    {
+        EnergyDensityExt::vertex_from_tangent::<D, DD>(self, f, g, projection)
+    }
 }
 
 /// Conveniences over [`EnergyDensity::evaluate`], implemented for every
 /// density (and not overridable, so that they always agree with what
 /// elements use).
 pub trait EnergyDensityExt: EnergyDensity + Sized {
+    /// What [`EnergyDensity::evaluate_vertex`] returns by default: ψ, P g
+    /// and the tangent block Σⱼₗ Ã[(i + D j, k + D l)] gⱼ gₗ contracted from
+    /// `evaluate(f, Need::Hessian(projection))` (the reference a closed-form
+    /// override is tested against, and its fallback for projected blocks).
+    fn vertex_from_tangent<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        g: &SVector<f64, D>,
+        projection: Projection,
+    ) -> Evaluation<SVector<f64, D>, SMatrix<f64, D, D>> {
+        let () = AssertDim::<D>::OK;
+        let e = self.evaluate::<D, DD>(f, Need::Hessian(projection));
+        let mut h = SMatrix::<f64, D, D>::zeros();
+        for k in 0..D {
+            // w = Σ_l Ã[:, k + D l] g_l
+            let mut w = SVector::<f64, DD>::zeros();
+            for l in 0..D {
+                w.axpy(g[l], &e.hessian.column(k + D * l), 1.0);
+            }
+            for i in k..D {
+                let mut s = 0.0;
+                for j in 0..D {
+                    s += w[i + D * j] * g[j];
+                }
+                h[(i, k)] = s;
+                h[(k, i)] = s;
+            }
+        }
+        Evaluation {
+            value: e.value,
+            gradient: e.gradient * g,
+            hessian: h,
+        }
+    }
+
     /// First Piola–Kirchhoff stress P = ∂ψ/∂F: `evaluate(f, Need::Gradient)`.
     fn first_piola<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
         let () = AssertDim::<D>::OK;

@@ -73,6 +73,11 @@ pub type DensityEvaluation<const D: usize, const DD: usize> =
 /// E, ∂E/∂x and ∂²E/∂x² of a stencil with `K` coordinates.
 pub type StencilEvaluation<const K: usize> = Evaluation<SVector<f64, K>, SMatrix<f64, K, K>>;
 
+/// E with ONE vertex's blocks ∂E/∂x_a (3) and ∂²E/∂x_a² (3 × 3), the
+/// diagonal block of the (projected) Hessian: what a per-vertex solver
+/// needs ([`Stencil::evaluate_vertex`](crate::Stencil::evaluate_vertex)).
+pub type VertexEvaluation = Evaluation<SVector<f64, 3>, SMatrix<f64, 3, 3>>;
+
 impl<G: Zeroed, H: Zeroed> Evaluation<G, H> {
     /// The value `value` with zero derivatives (what a +∞ state, or a
     /// value-only request, returns).

@@ -1,7 +1,7 @@
 //! Discrete energies over a few vertices.
 
 use crate::ad;
-use crate::evaluation::{Need, StencilEvaluation};
+use crate::evaluation::{Evaluation, Need, StencilEvaluation, VertexEvaluation};
 use crate::projection::Projection;
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -22,6 +22,12 @@ use nalgebra::{SMatrix, SVector, Vector3};
 ///   Hessian together) and the numeric projection with its cheap exact PSD
 ///   test ([`crate::projection::project_symmetric`]). A hand-coded stencil
 ///   overrides this single method.
+///
+/// For per-vertex solvers ([`Vbd`](crate::integrate::vbd::Vbd)),
+/// [`evaluate_vertex`](Self::evaluate_vertex) returns E with one vertex's
+/// gradient and Hessian blocks; its default extracts them from `evaluate`,
+/// and an element that can form one block for less (the tetrahedron)
+/// overrides it, agreeing with `evaluate` to round-off.
 ///
 /// Nothing else can be overridden: `gradient`, `hessian`,
 /// `energy_gradient_hessian`, `projected_hessian` and
@@ -68,6 +74,28 @@ pub trait Stencil<const N: usize, const K: usize>: Send + Sync {
         Self: Sized,
     {
         ad::evaluate_stencil(self, x, need)
+    }
+
+    /// E, ∂E/∂x_a and ∂²E/∂x_a² (the 3 × 3 diagonal block of the Hessian
+    /// projected as `projection` says) for vertex `a < N`. The default is
+    /// [`evaluate`](Self::evaluate) with `Need::Hessian(projection)`, the
+    /// blocks extracted.
+    fn evaluate_vertex(
+        &self,
+        x: &[Vector3<f64>; N],
+        a: usize,
+        projection: Projection,
+    ) -> VertexEvaluation
+    where
+        Self: Sized,
+    {
+        let e = self.evaluate(x, Need::Hessian(projection));
+        let o = 3 * a;
+        Evaluation {
+            value: e.value,
+            gradient: e.gradient.fixed_rows::<3>(o).into_owned(),
+            hessian: e.hessian.fixed_view::<3, 3>(o, o).into_owned(),
+        }
     }
 }
 

@@ -210,6 +210,23 @@ impl IncrementalPotential {
         &self.z
     }
 
+    /// The free unknowns z, for a minimizer that iterates on them itself
+    /// (e.g. [`Vbd`](crate::integrate::vbd::Vbd)) before
+    /// [`finish_step`](Self::finish_step).
+    pub fn unknowns_mut(&mut self) -> &mut [f64] {
+        &mut self.z
+    }
+
+    /// The inertial prediction x̂ of the prepared step (all DOFs).
+    pub fn prediction(&self) -> &[f64] {
+        &self.x_hat
+    }
+
+    /// The inertia weight w of the prepared step (1/h², 1/h, or 0 for statics).
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+
     /// Ends a time step of size `h`: positions ← the full coordinates of z,
     /// velocities ← (x − x_n)/h, t ← t + h.
     pub fn finish_step(&mut self, system: &mut System, h: f64) {

@@ -46,3 +46,4 @@ mod public_api;
 mod quasi_static;
 mod stencils;
 mod stretch;
+mod vbd;
