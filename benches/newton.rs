@@ -16,8 +16,9 @@
 //!
 //! Group `vbd`: one 1/60 s frame from rest of the same cube with Vertex
 //! Block Descent ([`Vbd`]) per sweep count (`ERGON_VBD_SWEEPS`, default
-//! `10,100`), Chebyshev ρ (`ERGON_VBD_RHO`, default `0,0.9`) and thread
-//! count (`ERGON_VBD_THREADS`, default `1,2`); before timing, it prints the
+//! `10,100`), Chebyshev ρ (`ERGON_VBD_RHO`, default `0,0.95`) and thread
+//! count (`ERGON_VBD_THREADS`, default `1,2`; under `cargo test --benches`
+//! a 4³ cube, 10 sweeps, ρ = 0.95, 1 thread); before timing, it prints the
 //! displacement error ‖x_vbd − x_newton‖/‖x_newton − x₀‖ against the
 //! converged Newton step (tolerance 10⁻⁹) and the final ‖∇e‖.
 //! `ERGON_VBD_GUESS` picks the initial guess (default `adaptive`);
@@ -276,7 +277,11 @@ fn bench_vbd(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(3));
     let h = 1.0 / 60.0;
-    for n in list("ERGON_VBD_SIZES", "20") {
+    // `cargo test --benches` runs every bench once: there, a small cube and
+    // one setting keep the test run short.
+    let bench = std::env::args().any(|a| a == "--bench");
+    let pick = |full: &'static str, test: &'static str| if bench { full } else { test };
+    for n in list("ERGON_VBD_SIZES", pick("20", "4")) {
         let n: usize = n.parse().unwrap();
         let tets = 6 * n * n * n;
         let rest = cube(n);
@@ -307,11 +312,11 @@ fn bench_vbd(c: &mut Criterion) {
             std::fs::write(&path, text).unwrap();
         }
         let scale = distance(&reference, &x0);
-        for sweeps in list("ERGON_VBD_SWEEPS", "10,100") {
+        for sweeps in list("ERGON_VBD_SWEEPS", pick("10,100", "10")) {
             let sweeps: usize = sweeps.parse().unwrap();
-            for rho in list("ERGON_VBD_RHO", "0,0.9") {
+            for rho in list("ERGON_VBD_RHO", pick("0,0.95", "0.95")) {
                 let rho: f64 = rho.parse().unwrap();
-                for threads in list("ERGON_VBD_THREADS", "1,2") {
+                for threads in list("ERGON_VBD_THREADS", pick("1,2", "1")) {
                     let threads: usize = threads.parse().unwrap();
                     let pool = rayon::ThreadPoolBuilder::new()
                         .num_threads(threads)
