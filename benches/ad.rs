@@ -1,7 +1,7 @@
 //! AD strategies for ψ, P = ∂ψ/∂F and ∂P/∂F, and for stencil Hessians,
 //! against hand-coded kernels, all in one run so that ratios are meaningful.
 //!
-//! `cargo bench --bench ad --features ad-strategies` (criterion, 2 s per
+//! `cargo bench --bench ad` (criterion, 2 s per
 //! benchmark; medians in `target/criterion/*/new/estimates.json`). Every
 //! strategy is checked against `num_dual::hessian` (≤ 1e-12 relative) before
 //! it is timed. The measured numbers are in BENCHMARKS.md ("AD strategies").
@@ -17,8 +17,7 @@
 //!   forward-over-forward per column of F;
 //! - `dense_sym_dual`: one pass of a dense second-order dual carrying the
 //!   gradient and the packed upper-triangular Hessian (`src/ad/sym_dual2.rs`,
-//!   via the hidden `ergon::ad::strategies` of the non-default feature
-//!   `ad-strategies`);
+//!   via the hidden, unsupported `ergon::ad::strategies`);
 //! - `ergon_ad`: `ergon::ad::psi_stress_tangent`, the tape
 //!   (`src/ad/tape.rs`);
 //! - `invariant_space` (Neo-Hookean, StVK): the same ψ written as an

@@ -18,6 +18,7 @@ use ergon::newton::{Newton, NewtonSettings};
 use ergon::prelude::*;
 use ergon::quasi_static::QuasiStatic;
 use ergon::{Projection, System};
+use std::path::Path;
 
 // Beam L × b × h = 10 × 1 × 1 m, E = 5·10⁸ Pa, ν = 0 (so the solid bends
 // like the beam), ρ = 1000 kg/m³: δ = 1.5 ρ g L⁴/(E h²) ≈ 0.29 m = 2.9 % L.
@@ -62,6 +63,11 @@ fn tip_deflection(sys: &System, mesh: &TetMesh, tip: &[usize]) -> f64 {
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("cantilever");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let (frames, h) = (args.frames.unwrap_or(120), args.h.unwrap_or(1.0 / 60.0));
     let material = Corotated::new(Lame::from_young_poisson(YOUNG, 0.0)?);
     let exact = RHO * G * B * H * L.powi(4) / (8.0 * YOUNG * B * H.powi(3) / 12.0);
@@ -91,7 +97,7 @@ fn main() -> Result<()> {
     // Dynamics from rest.
     let (mut sys, _, _) = beam(material)?;
     let mut integrator = ImplicitEuler::default();
-    let mut output = TetFrames::new(&out, &mesh, material, 0)?;
+    let mut output = TetFrames::new(out, &mesh, material, 0)?;
     output.write(&sys, 0, true)?;
     let (mut deflection, mut reference) = (vec![(0.0, 0.0)], vec![(0.0, static_tip)]);
     let bar = progress(frames, args.quiet);
@@ -131,4 +137,13 @@ fn main() -> Result<()> {
     )
     .map_err(Error::InvalidInput)?;
     Ok(())
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("cantilever");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

@@ -17,14 +17,20 @@ use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::render::Camera;
 use ergon::System;
+use std::path::Path;
 
 /// Surface density [kg/m²].
 const DENSITY: f64 = 0.2;
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("cloth");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let (frames, h) = (args.frames.unwrap_or(180), args.h.unwrap_or(1.0 / 60.0));
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, &e))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, &e))?;
 
     // Discretize: 20 × 20 squares over 1 m × 1 m, horizontal at z = 1.
     let n = 20;
@@ -132,4 +138,13 @@ fn main() -> Result<()> {
     )
     .map_err(Error::InvalidInput)?;
     Ok(())
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("cloth");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

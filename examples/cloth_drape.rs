@@ -18,6 +18,7 @@ use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::render::Camera;
 use ergon::System;
+use std::path::Path;
 
 /// Surface density [kg/m²].
 const DENSITY: f64 = 0.2;
@@ -60,8 +61,13 @@ fn sphere(
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("cloth_drape");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let (frames, h) = (args.frames.unwrap_or(150), args.h.unwrap_or(0.01));
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, &e))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, &e))?;
 
     // Cloth: 16 × 16 squares over 0.8 m × 0.8 m, horizontal at z = 0.45,
     // centred over a sphere of radius 0.2 at z = 0.2.
@@ -117,7 +123,7 @@ fn main() -> Result<()> {
     };
     let mut integrator = ContactEuler::new(contact, settings);
 
-    let mut series = VtuSeries::new(&out, "frame")?;
+    let mut series = VtuSeries::new(out, "frame")?;
     let mut camera: Option<Camera> = None;
     let mut gap = Vec::new();
     let bar = progress(frames, args.quiet);
@@ -164,4 +170,13 @@ fn main() -> Result<()> {
     }
     println!("{frames} frames in {}", out.display());
     Ok(())
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("cloth_drape");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

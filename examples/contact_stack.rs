@@ -17,9 +17,15 @@ use ergon::mesh::{tet_box, TetMesh};
 use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::System;
+use std::path::Path;
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("contact_stack");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let (frames, h) = (args.frames.unwrap_or(120), args.h.unwrap_or(0.01));
 
     // Three 0.2 m cubes (3 × 3 × 3 × 6 tets each), stacked with 5 cm gaps
@@ -54,7 +60,7 @@ fn main() -> Result<()> {
     };
     let mut integrator = ContactEuler::new(contact, settings);
 
-    let mut output = TetFrames::new(&out, &mesh, material, body.start)?;
+    let mut output = TetFrames::new(out, &mesh, material, body.start)?;
     output.write(&sys, 0, true)?;
     let mut gap = Vec::new();
     let bar = progress(frames, args.quiet);
@@ -91,4 +97,13 @@ fn main() -> Result<()> {
         integrator.info.active_pairs
     );
     Ok(())
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("contact_stack");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

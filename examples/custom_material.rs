@@ -14,6 +14,7 @@ use ergon::integrator::Integrator;
 use ergon::mesh::tet_box;
 use ergon::prelude::*;
 use ergon::System;
+use std::path::Path;
 
 /// Compressible Mooney–Rivlin, ψ = C₁₀(Ī₁ − D) + C₀₁(Ī₂ − D(D−1)/2) + κ/2 (J − 1)²
 /// with Ī₁ = J^(−2/D) I₁ and Ī₂ = J^(−4/D) I₂, I₂ = ½(I₁² − tr C²) (ψ(I) = 0).
@@ -43,6 +44,11 @@ impl IsotropicDensity for MooneyRivlin {
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("custom_material");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let material = MooneyRivlin {
         c10: 3e3,
         c01: 1e3,
@@ -73,7 +79,7 @@ fn main() -> Result<()> {
     let ids: Vec<[usize; 1]> = body.clone().map(|v| [v]).collect();
     sys.add_elements("ground", ids.clone(), vec![ground; ids.len()])?;
     let mut integrator = ImplicitEuler::default();
-    let mut output = TetFrames::new(&out, &mesh, material, body.start)?;
+    let mut output = TetFrames::new(out, &mesh, material, body.start)?;
     output.write(&sys, 0, true)?;
     let bar = progress(frames, args.quiet);
     for k in 1..=frames {
@@ -88,4 +94,13 @@ fn main() -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("custom_material");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

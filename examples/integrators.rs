@@ -18,6 +18,7 @@ use ergon::linearized_implicit_euler::LinearizedImplicitEuler;
 use ergon::prelude::*;
 use ergon::xpbd::Xpbd;
 use ergon::System;
+use std::path::Path;
 use std::time::Instant;
 
 /// Links, link length [m], particle mass [kg], Distance stiffness k [N]
@@ -46,7 +47,12 @@ fn chain() -> Result<(System, Vec<[usize; 2]>, Vec<Distance>)> {
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("integrators");
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, &e))?;
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, &e))?;
     // Simulated time: `frames` frames of 1/60 s (default 2 s).
     let duration = args.frames.unwrap_or(120) as f64 / 60.0;
     let (_, links, distance) = chain()?;
@@ -122,4 +128,13 @@ fn main() -> Result<()> {
     .map_err(Error::InvalidInput)?;
     println!("energy plot: {}", out.join("energy.png").display());
     Ok(())
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("integrators");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

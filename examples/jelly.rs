@@ -14,9 +14,15 @@ use ergon::integrator::Integrator;
 use ergon::mesh::tet_box;
 use ergon::prelude::*;
 use ergon::System;
+use std::path::Path;
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("jelly");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let (frames, h) = (args.frames.unwrap_or(90), args.h.unwrap_or(1.0 / 60.0));
 
     // Discretize: a 0.5 m cube of 6 × 6 × 6 × 6 tets, 0.4 m above the ground.
@@ -38,7 +44,7 @@ fn main() -> Result<()> {
     sys.add_elements("ground", vertices, barriers)?;
 
     let mut integrator = ImplicitEuler::default();
-    let mut output = TetFrames::new(&out, &mesh, material, body.start)?;
+    let mut output = TetFrames::new(out, &mesh, material, body.start)?;
     output.write(&sys, 0, true)?;
     let (mut energy, mut newton) = (Vec::new(), Vec::new());
     let bar = progress(frames, args.quiet);
@@ -85,4 +91,13 @@ fn lowest(sys: &System) -> f64 {
     (0..sys.num_vertices())
         .map(|v| sys.position(v).z)
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("jelly");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

@@ -28,3 +28,9 @@ fn main() -> Result<()> {
     report("MooneyRivlin", &MooneyRivlin::from_lame(lame, 0.3)?, &f);
     Ok(())
 }
+
+/// `cargo test --all-targets` runs the example (CI: the README's test command).
+#[test]
+fn runs() -> Result<()> {
+    main()
+}

@@ -15,9 +15,15 @@ use ergon::mesh::{tet_box, VtuSeries};
 use ergon::mpm::{Collider, Condition, Grid, Material, Mpm};
 use ergon::prelude::*;
 use ergon::render::{ground_quad, Camera, Canvas};
+use std::path::Path;
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("mpm_jelly");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let (frames, h) = (args.frames.unwrap_or(90), args.h.unwrap_or(1.0 / 60.0));
 
     // The FEM jelly's scene: a 0.5 m cube of 6 × 6 × 6 × 6 tets, 0.4 m up.
@@ -38,7 +44,7 @@ fn main() -> Result<()> {
     let ground = HalfSpaceBarrier::new(Vector3::z(), 0.0, 0.02)?;
     mpm.add_collider(Collider::half_space(&ground, Condition::Separating));
 
-    let mut series = VtuSeries::new(&out, "particles")?;
+    let mut series = VtuSeries::new(out, "particles")?;
     mpm.write_frame(&mut series)?;
     let camera = Camera::fit(
         &[
@@ -103,4 +109,13 @@ fn snapshot(mpm: &Mpm, camera: &Camera, path: &std::path::Path) -> Result<()> {
     canvas.draw(camera, &gv, &gt, [0.62, 0.64, 0.6]);
     mpm.draw_particles(&mut canvas, camera, None, 0.006, [0.9, 0.35, 0.3]);
     canvas.save_png(path)
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("mpm_jelly");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

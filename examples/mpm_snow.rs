@@ -17,6 +17,11 @@ use ergon::render::{ground_quad, Camera, Canvas};
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("mpm_snow");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &std::path::Path) -> Result<()> {
     let (frames, h) = (args.frames.unwrap_or(60), args.h.unwrap_or(1.0 / 60.0));
 
     let dx = 1.0 / 48.0;
@@ -65,7 +70,7 @@ fn main() -> Result<()> {
         Condition::Slip,
     )?);
 
-    let mut series = VtuSeries::new(&out, "particles")?;
+    let mut series = VtuSeries::new(out, "particles")?;
     mpm.write_frame(&mut series)?;
     let camera = Camera::fit(
         &[Vector3::zeros(), Vector3::new(1.0, 0.67, 0.6)],
@@ -122,4 +127,13 @@ fn snapshot(mpm: &Mpm, camera: &Camera, snow: u32, path: &std::path::Path) -> Re
         mpm.draw_particles(&mut canvas, camera, Some(m), 0.005, color);
     }
     canvas.save_png(path)
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("mpm_snow");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

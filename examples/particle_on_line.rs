@@ -14,6 +14,7 @@ use ergon::implicit_euler::{Dynamics, ImplicitEuler};
 use ergon::integrator::Integrator;
 use ergon::prelude::*;
 use ergon::System;
+use std::path::Path;
 
 /// E = k/2 y², the penalty that keeps the particle on the line.
 struct LinePenalty {
@@ -35,6 +36,11 @@ fn particle(m: f64, k: f64) -> Result<System> {
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("particle_on_line");
+    run(&args, &out)
+}
+
+/// The scene, with the command line's options, writing into `out`.
+fn run(args: &Args, out: &Path) -> Result<()> {
     let steps = args.frames.unwrap_or(12);
     let (m, k) = (1.0, 10.0);
     let bound = 2.0 * m / k;
@@ -65,7 +71,7 @@ fn main() -> Result<()> {
         series.push((format!("explicit, h = {h:.2}"), ye));
         series.push((format!("implicit, h = {h:.2}"), yi));
     }
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, &e))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, &e))?;
     let named: Vec<(&str, Vec<(f64, f64)>)> = series
         .iter()
         .map(|(n, s)| {
@@ -84,4 +90,13 @@ fn main() -> Result<()> {
     .map_err(Error::InvalidInput)?;
     println!("\nplot: {}", out.join("trajectories.png").display());
     Ok(())
+}
+
+/// The short mode (2 frames, no progress bar, output in a temporary folder),
+/// run by `cargo test --all-targets` (CI: the README's test command).
+#[test]
+fn short_mode() -> Result<()> {
+    let (args, out) = Args::short("particle_on_line");
+    run(&args, &out)?;
+    common::check_output(&out)
 }

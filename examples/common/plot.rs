@@ -1,6 +1,6 @@
 //! Line plots of per-step diagnostics (energy, Newton iterations) as PNG,
 //! with plotters. Text needs a TrueType font: DejaVu Sans from the system
-//! (Debian package `fonts-dejavu-core`).
+//! (Debian package `fonts-dejavu-core`); without it the plots have no text.
 
 use plotters::prelude::*;
 use std::path::Path;
@@ -11,17 +11,23 @@ const FONT_PATHS: [&str; 3] = [
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",
 ];
 
-fn register_font() -> Result<(), String> {
-    static ONCE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
-    ONCE.get_or_init(|| {
-        let bytes = FONT_PATHS
+/// Registers DejaVu Sans once; false (and one warning) when the system has
+/// none, in which case plots are drawn without text.
+fn register_font() -> bool {
+    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ONCE.get_or_init(|| {
+        let registered = FONT_PATHS
             .iter()
             .find_map(|p| std::fs::read(p).ok())
-            .ok_or("no DejaVuSans.ttf found (install fonts-dejavu-core)")?;
-        plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into()))
-            .map_err(|_| "invalid font file".to_string())
+            .is_some_and(|bytes| {
+                let bytes: &'static [u8] = Box::leak(bytes.into());
+                plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+            });
+        if !registered {
+            log::warn!("no usable DejaVuSans.ttf (fonts-dejavu-core): plots without text");
+        }
+        registered
     })
-    .clone()
 }
 
 /// Plots each `(name, points)` series against a shared x axis into a PNG.
@@ -31,7 +37,7 @@ pub fn plot_series(
     x_label: &str,
     series: &[(&str, Vec<(f64, f64)>)],
 ) -> Result<(), String> {
-    register_font()?;
+    let text = register_font();
     let finite = |v: f64| v.is_finite();
     let pts = || {
         series
@@ -48,19 +54,32 @@ pub fn plot_series(
     let root = BitMapBackend::new(path, (640, 400)).into_drawing_area();
     let err = |e: DrawingAreaErrorKind<_>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(70)
+    let mut builder = ChartBuilder::on(&root);
+    builder.margin(12);
+    if text {
+        builder
+            .caption(title, ("sans-serif", 22))
+            .x_label_area_size(36)
+            .y_label_area_size(70);
+    }
+    let mut chart = builder
         .build_cartesian_2d(x0..x1.max(x0 + 1e-12), (y0 - pad)..(y1 + pad))
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(err)?;
+    if text {
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+    } else {
+        chart
+            .configure_mesh()
+            .x_labels(0)
+            .y_labels(0)
+            .draw()
+            .map_err(err)?;
+    }
     for (i, (name, s)) in series.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
         chart
@@ -69,12 +88,14 @@ pub fn plot_series(
             .label(*name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(err)?;
+    if text {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+    }
     root.present().map_err(err)
 }

@@ -34,8 +34,7 @@
 //! ([`crate::IsotropicDensity`]) avoid most of the cost: AD runs over three
 //! numbers and the chain rule to F is closed form. The measured times and
 //! instruction counts of every strategy, hand-coded kernels included, are in
-//! `BENCHMARKS.md` ("AD strategies"; `cargo bench --bench ad --features
-//! ad-strategies`), not here, where they would go stale.
+//! `BENCHMARKS.md` ("AD strategies"; `cargo bench --bench ad`), not here, where they would go stale.
 
 use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
@@ -47,12 +46,12 @@ use num_dual::{gradient, Derivative, DualVec};
 
 mod elementary;
 mod scalar_traits;
-// The bench-only dense second-order dual (`benches/ad.rs`); compiled for the
-// unit tests too, which check it against num-dual.
-#[cfg(any(test, feature = "ad-strategies"))]
+// The bench-only dense second-order dual (`benches/ad.rs`), checked against
+// num-dual by the unit tests. Hidden: not a supported API. Always compiled
+// (generic, so it costs nothing until instantiated) so that the bench needs
+// no feature and CI no second build of the library.
 #[doc(hidden)]
 pub mod strategies;
-#[cfg(any(test, feature = "ad-strategies"))]
 mod sym_dual2;
 mod tape;
 use tape::{Pass, TapeDual};
