@@ -147,18 +147,12 @@ impl Stencil<3, 9> for Area {
     /// (the Hessian then goes through the PSD test of
     /// [`project_symmetric`]).
     fn evaluate(&self, x: &[Vector3<f64>; 3], need: Need) -> StencilEvaluation<9> {
-        match need {
-            Need::Energy => Evaluation::value_only(self.energy(x)),
-            Need::Gradient => Evaluation::with_gradient(self.energy(x), self.closed_gradient(x)),
-            Need::Hessian(projection) => {
-                let (value, gradient, h) = self.closed_energy_gradient_hessian(x);
-                Evaluation {
-                    value,
-                    gradient,
-                    hessian: project_symmetric(&h, projection),
-                }
-            }
-        }
+        Evaluation::from_exact_hessian(
+            need,
+            || self.energy(x),
+            || self.closed_gradient(x),
+            || self.closed_energy_gradient_hessian(x),
+        )
     }
 }
 

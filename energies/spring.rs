@@ -151,18 +151,12 @@ impl Stencil<2, 6> for Spring {
     /// (the Hessian then goes through the PSD test of
     /// [`project_symmetric`]).
     fn evaluate(&self, x: &[Vector3<f64>; 2], need: Need) -> StencilEvaluation<6> {
-        match need {
-            Need::Energy => Evaluation::value_only(self.energy(x)),
-            Need::Gradient => Evaluation::with_gradient(self.energy(x), self.closed_gradient(x)),
-            Need::Hessian(projection) => {
-                let (value, gradient, h) = self.closed_energy_gradient_hessian(x);
-                Evaluation {
-                    value,
-                    gradient,
-                    hessian: project_symmetric(&h, projection),
-                }
-            }
-        }
+        Evaluation::from_exact_hessian(
+            need,
+            || self.energy(x),
+            || self.closed_gradient(x),
+            || self.closed_energy_gradient_hessian(x),
+        )
     }
 }
 

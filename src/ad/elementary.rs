@@ -1,7 +1,8 @@
 //! The elementary functions of ergon's second-order scalars (the tape's
-//! [`TapeDual`](super::tape) and the benches' dense `SymDual2`): each
-//! function is written once as its value φ, its derivative φ' and its second
-//! derivative φ'', handed to the scalar's one-argument chain rule.
+//! [`TapeDual`](super::tape), and the dense `SymDual2` of `benches/ad`,
+//! which mounts this file): each function is written once as its value φ,
+//! its derivative φ' and its second derivative φ'', handed to the scalar's
+//! one-argument chain rule.
 
 /// Expands, inside an `impl DualNum for X`, to every one-argument function
 /// of `DualNum` written through `self.$unary(φ, φ', φ'') -> Self` (and the

@@ -46,13 +46,6 @@ use num_dual::{gradient, Derivative, DualVec};
 
 mod elementary;
 mod scalar_traits;
-// The bench-only dense second-order dual (`benches/ad.rs`), checked against
-// num-dual by the unit tests. Hidden: not a supported API. Always compiled
-// (generic, so it costs nothing until instantiated) so that the bench needs
-// no feature and CI no second build of the library.
-#[doc(hidden)]
-pub mod strategies;
-mod sym_dual2;
 mod tape;
 use tape::{Pass, TapeDual};
 
@@ -431,12 +424,12 @@ mod tests {
     }
 
     #[test]
-    fn every_elementary_function_matches_num_dual_on_both_second_order_scalars() {
+    fn every_elementary_function_of_the_tape_matches_num_dual() {
         fn one<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) {
             let (psi, g, h) = reference::<_, D, DD>(&Elementary, f);
             let tape = psi_stress_tangent::<_, D, DD>(&Elementary, f);
-            let dense = strategies::dense_psi_stress_tangent::<_, D, DD>(&Elementary, f);
-            for (name, (e, p, a)) in [("tape", tape), ("dense", dense)] {
+            {
+                let (name, (e, p, a)) = ("tape", tape);
                 assert_close(&format!("{name} D={D} ψ"), &[e], &[psi], 1e-13);
                 assert_close(
                     &format!("{name} D={D} P"),
@@ -736,22 +729,5 @@ mod tests {
                 assert_eq!(&h.join().unwrap(), r);
             }
         });
-    }
-
-    #[test]
-    fn dense_strategy_matches_num_dual() {
-        let m = PsiOnly(StableNeoHookean::new(lame()).unwrap());
-        for f in samples::<3>(3, true) {
-            let (psi, g, h) = reference::<_, 3, 9>(&m, &f);
-            let (psi_d, p, a) = strategies::dense_psi_stress_tangent::<_, 3, 9>(&m, &f);
-            assert_close("ψ", &[psi_d], &[psi], 1e-12);
-            assert_close("P", p.as_slice(), g.as_slice(), 1e-12);
-            assert_close("A", a.as_slice(), h.as_slice(), 1e-12);
-        }
-        for f in samples::<2>(4, false) {
-            let (_, _, h) = reference::<_, 2, 4>(&m, &f);
-            let a = strategies::dense_psi_stress_tangent::<_, 2, 4>(&m, &f).2;
-            assert_close("A 2D", a.as_slice(), h.as_slice(), 1e-12);
-        }
     }
 }

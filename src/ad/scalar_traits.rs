@@ -1,7 +1,8 @@
 //! The num-traits / num-dual plumbing shared by ergon's second-order
-//! scalars (the tape's `TapeDual` and the benches' dense `SymDual2`):
-//! everything that follows from a value `re: f64`, a `constant(f64)`
-//! constructor and the arithmetic operators on `Self` and `f64`.
+//! scalars (the tape's `TapeDual`, and the dense `SymDual2` of
+//! `benches/ad`, which mounts this file): everything that follows from a
+//! value `re: f64`, a `constant(f64)` constructor and the arithmetic
+//! operators on `Self` and `f64`.
 //! Comparisons look at the value only.
 
 /// `a op &b`, `&a op b` and `&a op &b` forwarded to `a op b` (the type is

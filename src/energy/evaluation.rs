@@ -10,7 +10,7 @@
 //! intermediate results (J, F⁻¹, ln J, …) between the energy, the gradient
 //! and the (projected) Hessian.
 
-use crate::projection::Projection;
+use crate::projection::{project_symmetric, Projection};
 use nalgebra::{SMatrix, SVector};
 
 /// What an evaluation must produce. Each level includes the ones before it:
@@ -98,6 +98,53 @@ impl<G: Zeroed, H: Zeroed> Evaluation<G, H> {
             gradient,
             hessian: H::zeroed(),
         }
+    }
+}
+
+impl<G: Zeroed, H: Zeroed> Evaluation<G, H> {
+    /// What `need` asks for, from an energy's closed forms: `value()` for
+    /// [`Need::Energy`], `value()` and `gradient()` for [`Need::Gradient`],
+    /// and `hessian(projection)`, which returns the value, the gradient and
+    /// the Hessian projected as asked, for [`Need::Hessian`]. A hand-coded
+    /// `evaluate` is this one call.
+    #[inline]
+    pub fn from_closed_forms(
+        need: Need,
+        value: impl FnOnce() -> f64,
+        gradient: impl FnOnce() -> G,
+        hessian: impl FnOnce(Projection) -> (f64, G, H),
+    ) -> Self {
+        match need {
+            Need::Energy => Self::value_only(value()),
+            Need::Gradient => Self::with_gradient(value(), gradient()),
+            Need::Hessian(projection) => {
+                let (value, gradient, hessian) = hessian(projection);
+                Self {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
+    }
+}
+
+impl<const K: usize> StencilEvaluation<K> {
+    /// [`Evaluation::from_closed_forms`] for a stencil whose closed forms
+    /// give the exact Hessian (`energy_gradient_hessian` returns E, ∂E/∂x
+    /// and ∂²E/∂x²): the Hessian is projected numerically
+    /// ([`project_symmetric`]) as `need` says.
+    #[inline]
+    pub fn from_exact_hessian(
+        need: Need,
+        energy: impl FnOnce() -> f64,
+        gradient: impl FnOnce() -> SVector<f64, K>,
+        energy_gradient_hessian: impl FnOnce() -> (f64, SVector<f64, K>, SMatrix<f64, K, K>),
+    ) -> Self {
+        Self::from_closed_forms(need, energy, gradient, |projection| {
+            let (value, gradient, hessian) = energy_gradient_hessian();
+            (value, gradient, project_symmetric(&hessian, projection))
+        })
     }
 }
 

@@ -17,7 +17,8 @@
 //!   forward-over-forward per column of F;
 //! - `dense_sym_dual`: one pass of a dense second-order dual carrying the
 //!   gradient and the packed upper-triangular Hessian (`src/ad/sym_dual2.rs`,
-//!   via the hidden, unsupported `ergon::ad::strategies`);
+//!   here, built from the library's own scalar macros, which this bench
+//!   mounts; it is not part of the library);
 //! - `ergon_ad`: `ergon::ad::psi_stress_tangent`, the tape
 //!   (`src/ad/tape.rs`);
 //! - `invariant_space` (Neo-Hookean, StVK): the same ψ written as an
@@ -30,8 +31,18 @@
 //! `ad_over_12_coordinates` (AD of the stencil energy). Stencils: a spring
 //! (N = 2) and a dihedral hinge (N = 4).
 
+/// ergon's second-order scalar plumbing, mounted from the library's sources
+/// (their macros name `$crate::ad::…`), and the dense dual built on it.
+#[path = "."]
+mod ad {
+    #[path = "../../src/ad/elementary.rs"]
+    mod elementary;
+    #[path = "../../src/ad/scalar_traits.rs"]
+    mod scalar_traits;
+    pub mod sym_dual2;
+}
+
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use ergon::ad;
 use ergon::energies::{Corotated, NeoHookean, StVK};
 use ergon::prelude::*;
 use nalgebra::Const;
@@ -158,14 +169,22 @@ fn dual_of_dualvec<M: EnergyDensity>(m: &M, f: &Matrix3<f64>) -> Pst {
     (psi, p, h)
 }
 
-/// (e) The packed symmetric dense second-order dual (`SymDual2`).
+/// (e) The packed symmetric dense second-order dual (`SymDual2`): one pass
+/// over the 9 entries of F (column-major), gradient and packed Hessian in
+/// every intermediate value.
 fn dense_sym_dual<M: EnergyDensity>(m: &M, f: &Matrix3<f64>) -> Pst {
-    ad::strategies::dense_psi_stress_tangent::<M, 3, 9>(m, f)
+    type D2 = ad::sym_dual2::SymDual2<9, 45>;
+    let fd = Matrix3::<D2>::from_fn(|i, j| D2::variable(f[(i, j)], i + 3 * j));
+    let psi = m.psi(&fd);
+    let (mut p, mut a) = (Matrix3::zeros(), SMatrix::<f64, 9, 9>::zeros());
+    psi.write_gradient(p.as_mut_slice());
+    psi.write_hessian(a.as_mut_slice());
+    (psi.value(), p, a)
 }
 
 /// (f) The tape: `ergon::ad::psi_stress_tangent`.
 fn ergon_ad<M: EnergyDensity>(m: &M, f: &Matrix3<f64>) -> Pst {
-    ad::psi_stress_tangent::<M, 3, 9>(m, f)
+    ergon::ad::psi_stress_tangent::<M, 3, 9>(m, f)
 }
 
 fn hand_coded<M: EnergyDensity>(m: &M, f: &Matrix3<f64>) -> Pst {
@@ -217,7 +236,7 @@ fn lame() -> Lame {
 }
 
 /// Neo-Hookean and StVK (as `NeoHookean`, `StVK`) written in invariants.
-#[path = "../tests/common/invariant_models.rs"]
+#[path = "../../tests/common/invariant_models.rs"]
 mod invariant_models;
 use invariant_models::{NeoHookeanInv, StVKInv};
 
@@ -259,7 +278,7 @@ fn first_order(c: &mut Criterion) {
     let m = NeoHookean::new(lame());
     let mut g = c.benchmark_group("first_piola/NeoHookean");
     g.bench_function("ergon_ad", |b| {
-        b.iter(|| ad::first_piola(black_box(&m), black_box(&f)))
+        b.iter(|| ergon::ad::first_piola(black_box(&m), black_box(&f)))
     });
     g.bench_function("num_dual_gradient", |b| {
         b.iter(|| {
@@ -298,7 +317,7 @@ fn tet_material<M: EnergyDensity + Clone>(c: &mut Criterion, label: &str, m: M) 
     let r = hand.energy_gradient_hessian(&x);
     for got in [
         psi_only.energy_gradient_hessian(&x),
-        ad::stencil_energy_gradient_hessian(&hand, &x),
+        ergon::ad::stencil_energy_gradient_hessian(&hand, &x),
     ] {
         assert!(rel_err(&got.2, &r.2) < 1e-8 && rel_err(&got.1, &r.1) < 1e-8);
     }
@@ -310,7 +329,7 @@ fn tet_material<M: EnergyDensity + Clone>(c: &mut Criterion, label: &str, m: M) 
         b.iter(|| black_box(&psi_only).energy_gradient_hessian(black_box(&x)))
     });
     g.bench_function("ad_over_12_coordinates", |b| {
-        b.iter(|| ad::stencil_energy_gradient_hessian(black_box(&hand), black_box(&x)))
+        b.iter(|| ergon::ad::stencil_energy_gradient_hessian(black_box(&hand), black_box(&x)))
     });
     g.finish();
 }
@@ -408,14 +427,14 @@ fn bench_stencil<S: Stencil<N, K>, const N: usize, const K: usize>(
     x: &[Vector3<f64>; N],
 ) {
     let r = num_dual_stencil(s, x);
-    let got = ad::stencil_energy_gradient_hessian(s, x);
+    let got = ergon::ad::stencil_energy_gradient_hessian(s, x);
     assert!(rel_err(&got.2, &r.2) <= 1e-12 && rel_err(&got.1, &r.1) <= 1e-12);
     let mut g = c.benchmark_group(format!("stencil_energy_gradient_hessian/{label}"));
     g.bench_function("num_dual_hessian", |b| {
         b.iter(|| num_dual_stencil(black_box(s), black_box(x)))
     });
     g.bench_function("ergon_ad", |b| {
-        b.iter(|| ad::stencil_energy_gradient_hessian(black_box(s), black_box(x)))
+        b.iter(|| ergon::ad::stencil_energy_gradient_hessian(black_box(s), black_box(x)))
     });
     g.finish();
 }

@@ -15,10 +15,10 @@
 //! - uses plain arrays, no `Option`, no nalgebra generics.
 //!
 //! It implements [`num_dual::DualNum`] with `Primitive = f64`, hence
-//! [`crate::Real`], so any energy written against `T: Real` runs with it.
+//! `ergon::Real`, so any energy written against `T: Real` runs with it.
 //! Every elementary function uses the same derivative formulas as num-dual's
-//! second-order types; the unit tests in `crate::ad` compare against
-//! `num_dual::Dual2SVec64`.
+//! second-order types (the library's `src/ad/elementary.rs`, mounted by this
+//! bench); the bench checks it against `num_dual::hessian` before timing it.
 
 use super::elementary::second_order_functions;
 use super::scalar_traits::scalar_traits;
