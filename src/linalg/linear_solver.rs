@@ -22,6 +22,7 @@
 //! - [`Auto`], the default of [`crate::newton::Newton`]: Cholesky below
 //!   [`AUTO_PCG_FROM`] unknowns, inexact-Newton PCG from there.
 
+pub use super::block_csc::BlockCsc3;
 pub use super::block_jacobi::BlockJacobi;
 use crate::error::{Error, LinearSolveFailure, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -581,6 +582,7 @@ pub struct Pcg {
     q: Vec<f64>,
     inv_diag: Vec<f64>,
     blocks: BlockJacobi,
+    matrix: BlockCsc3,
     partial: Vec<[f64; 2]>,
     last: Vec<f64>,
     first: Vec<f64>,
@@ -674,6 +676,7 @@ impl Pcg {
             q: Vec::new(),
             inv_diag: Vec::new(),
             blocks: BlockJacobi::new(),
+            matrix: BlockCsc3::new(),
             partial: Vec::new(),
             last: Vec::new(),
             first: Vec::new(),
@@ -758,35 +761,6 @@ pub fn symmetric_mat_vec(a: SparseColMatRef<'_, usize, f64>, x: &[f64], y: &mut 
     });
 }
 
-/// q = A p chunk by chunk, with the partial sums of pᵀq per chunk in
-/// `partial[c][0]`; returns pᵀq (partials added in order).
-fn mat_vec_dot(
-    a: SparseColMatRef<'_, usize, f64>,
-    p: &[f64],
-    q: &mut [f64],
-    partial: &mut [[f64; 2]],
-) -> f64 {
-    let s = a.symbolic();
-    let (col_ptr, row_idx, val) = (s.col_ptr(), s.row_idx(), a.val());
-    q.par_chunks_mut(CG_CHUNK)
-        .zip(partial.par_iter_mut())
-        .enumerate()
-        .for_each(|(c, (chunk, part))| {
-            let mut dot = 0.0;
-            for (k, qj) in chunk.iter_mut().enumerate() {
-                let j = c * CG_CHUNK + k;
-                let mut acc = 0.0;
-                for t in col_ptr[j]..col_ptr[j + 1] {
-                    acc += val[t] * p[row_idx[t]];
-                }
-                *qj = acc;
-                dot += acc * p[j];
-            }
-            part[0] = dot;
-        });
-    partial.iter().map(|p| p[0]).sum()
-}
-
 /// Σ aᵢbᵢ and Σ bᵢ² by fixed chunks, added in order.
 fn dot2(a: &[f64], b: &[f64], partial: &mut [[f64; 2]]) -> (f64, f64) {
     partial
@@ -835,6 +809,12 @@ impl LinearSolver for Pcg {
             v.resize(n, 0.0);
         }
         self.partial.resize(n.div_ceil(CG_CHUNK), [0.0; 2]);
+        // The products with A run on its 3×3-block copy (bit-identical to
+        // the scalar product, about half the memory traffic).
+        self.matrix.update(a).ok_or(Error::IndexOverflow {
+            what: "PCG block rows",
+            count: n.div_ceil(3),
+        })?;
         match self.preconditioner {
             Preconditioner::BlockJacobi => self.blocks.update(a),
             Preconditioner::Jacobi => {
@@ -876,7 +856,9 @@ impl LinearSolver for Pcg {
         };
         if self.warm_start && guess.len() == n {
             self.p.copy_from_slice(guess);
-            let pap = mat_vec_dot(a, &self.p, &mut self.q, &mut self.partial);
+            let pap = self
+                .matrix
+                .mat_vec_dot(&self.p, &mut self.q, &mut self.partial);
             let (bp, _) = dot2(b, &self.p, &mut self.partial);
             let alpha = bp / pap;
             if pap > 0.0 && alpha > 0.0 && alpha.is_finite() {
@@ -904,7 +886,7 @@ impl LinearSolver for Pcg {
                 // The recurrence residual drifts from b − A x on
                 // ill-conditioned systems: check the true one, and restart
                 // CG from it if it is not there yet.
-                mat_vec_dot(a, x, &mut self.q, &mut self.partial);
+                self.matrix.mat_vec_dot(x, &mut self.q, &mut self.partial);
                 for ((r, b), q) in self.r.iter_mut().zip(b).zip(&self.q) {
                     *r = b - q;
                 }
@@ -925,7 +907,9 @@ impl LinearSolver for Pcg {
                 self.p.copy_from_slice(&self.z);
                 rz = dot2(&self.z, &self.r, &mut self.partial).0;
             }
-            let pq = mat_vec_dot(a, &self.p, &mut self.q, &mut self.partial);
+            let pq = self
+                .matrix
+                .mat_vec_dot(&self.p, &mut self.q, &mut self.partial);
             if pq.is_nan() || pq <= 0.0 {
                 // Negative curvature: truncated CG.
                 if k == 0 && x.iter().all(|&v| v == 0.0) {

@@ -1,0 +1,248 @@
+//! A symmetric sparse matrix re-stored in 3×3 blocks, for the products
+//! with A that dominate CG.
+//!
+//! The Hessian of a deformable body couples vertices, not coordinates: its
+//! nonzeros come in 3×3 blocks. Scalar CSC stores one 8-byte row index per
+//! value (16 bytes per nonzero); [`BlockCsc3`] stores one 4-byte block-row
+//! index per 9 values (≈ 8.4 bytes per nonzero) and reads x three entries
+//! at a time, so a product streams about half the memory. Blocks are cut at
+//! consecutive index triples (3J, 3J+1, 3J+2), whatever the vertices are: a
+//! partly fixed vertex only shifts the cut, and missing entries of a block
+//! are stored as zeros. The product adds the same terms in the same order
+//! as the scalar CSC product ([`mat_vec_dot`](BlockCsc3::mat_vec_dot)):
+//! the results are bit-identical to it.
+//!
+//! The pattern is analyzed once ([`BlockCsc3::update`] compares it with the
+//! last one) and the values are refilled in place on every update.
+
+use faer::sparse::SparseColMatRef;
+use rayon::prelude::*;
+
+/// Block columns per parallel chunk: fixed, so the split (and the order of
+/// every partial sum) never depends on the thread count.
+const CHUNK: usize = 1024;
+
+/// A symmetric matrix with both triangles stored, in 3×3 blocks by block
+/// column (see the [module docs](self)).
+#[derive(Debug, Clone, Default)]
+pub struct BlockCsc3 {
+    n: usize,
+    /// The scalar pattern this structure was built from.
+    source_col_ptr: Vec<usize>,
+    source_row_idx: Vec<usize>,
+    /// Block column J holds blocks `col_ptr[J]..col_ptr[J + 1]`.
+    col_ptr: Vec<usize>,
+    /// The block row of each block, ascending within a block column.
+    row_idx: Vec<u32>,
+    /// Each block column-major: `val[k][r + 3 c] = A[3 I + r, 3 J + c]`.
+    val: Vec<[f64; 9]>,
+}
+
+impl BlockCsc3 {
+    /// An empty matrix (call [`Self::update`] before a product).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The number of rows (and columns).
+    pub fn nrows(&self) -> usize {
+        self.n
+    }
+
+    /// Takes the values of `a` (square, both triangles stored, row indices
+    /// ascending in each column), rebuilding the block structure only when
+    /// its pattern differs from the last one. `None` if the block rows do
+    /// not fit in 32 bits.
+    pub fn update(&mut self, a: SparseColMatRef<'_, usize, f64>) -> Option<()> {
+        let s = a.symbolic();
+        let (col_ptr, row_idx, val) = (s.col_ptr(), s.row_idx(), a.val());
+        if self.n != a.nrows() || self.source_col_ptr != col_ptr || self.source_row_idx != row_idx {
+            self.analyze(a.nrows(), col_ptr, row_idx)?;
+        }
+        // Split the blocks at the chunks' block columns, then refill each
+        // chunk's blocks in parallel (disjoint slices: no reduction).
+        let nb = self.n.div_ceil(3);
+        let mut rest = self.val.as_mut_slice();
+        let mut chunks = Vec::with_capacity(nb.div_ceil(CHUNK));
+        for c in 0..nb.div_ceil(CHUNK) {
+            let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(nb));
+            let (head, tail) = rest.split_at_mut(self.col_ptr[hi] - self.col_ptr[lo]);
+            chunks.push((lo, hi, head));
+            rest = tail;
+        }
+        let (n, bptr, brow) = (self.n, &self.col_ptr, &self.row_idx);
+        chunks.into_par_iter().for_each(|(lo, hi, blocks)| {
+            let base = bptr[lo];
+            for jb in lo..hi {
+                let slots = bptr[jb] - base..bptr[jb + 1] - base;
+                blocks[slots.clone()].fill([0.0; 9]);
+                for c in 0..3.min(n - 3 * jb) {
+                    let j = 3 * jb + c;
+                    let mut k = slots.start;
+                    for p in col_ptr[j]..col_ptr[j + 1] {
+                        let ib = (row_idx[p] / 3) as u32;
+                        while brow[base + k] != ib {
+                            k += 1;
+                        }
+                        blocks[k][row_idx[p] % 3 + 3 * c] = val[p];
+                    }
+                }
+            }
+        });
+        Some(())
+    }
+
+    /// The block structure of a scalar pattern.
+    fn analyze(&mut self, n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Option<()> {
+        let nb = n.div_ceil(3);
+        u32::try_from(nb).ok()?;
+        self.n = n;
+        self.col_ptr.clear();
+        self.row_idx.clear();
+        self.col_ptr.push(0);
+        let mut rows = Vec::new();
+        for jb in 0..nb {
+            rows.clear();
+            for j in 3 * jb..(3 * jb + 3).min(n) {
+                rows.extend(
+                    row_idx[col_ptr[j]..col_ptr[j + 1]]
+                        .iter()
+                        .map(|&i| (i / 3) as u32),
+                );
+            }
+            rows.sort_unstable();
+            rows.dedup();
+            self.row_idx.extend_from_slice(&rows);
+            self.col_ptr.push(self.row_idx.len());
+        }
+        self.val.resize(self.row_idx.len(), [0.0; 9]);
+        self.source_col_ptr.clear();
+        self.source_col_ptr.extend_from_slice(col_ptr);
+        self.source_row_idx.clear();
+        self.source_row_idx.extend_from_slice(row_idx);
+        Some(())
+    }
+
+    /// q = A p, with pᵀq returned: by symmetry q_j = Σᵢ Aᵢⱼ pᵢ over column
+    /// j in ascending i, as the scalar CSC product adds them. The partial
+    /// sums of pᵀq are taken over fixed chunks of `3 · 1024` rows (one per
+    /// entry of `partial`, which must have `n.div_ceil(3072)` of them) and
+    /// added in order: deterministic for any thread count.
+    pub fn mat_vec_dot(&self, p: &[f64], q: &mut [f64], partial: &mut [[f64; 2]]) -> f64 {
+        let n = self.n;
+        assert!(p.len() == n && q.len() == n && partial.len() == n.div_ceil(3 * CHUNK));
+        let (bptr, brow, bval) = (&self.col_ptr, &self.row_idx, &self.val);
+        q.par_chunks_mut(3 * CHUNK)
+            .zip(partial.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, (chunk, part))| {
+                let mut dot = 0.0;
+                for (jj, qs) in chunk.chunks_mut(3).enumerate() {
+                    let jb = c * CHUNK + jj;
+                    let mut acc = [0.0f64; 3];
+                    for k in bptr[jb]..bptr[jb + 1] {
+                        let (b, i0) = (&bval[k], 3 * brow[k] as usize);
+                        let x = if i0 + 3 <= n {
+                            [p[i0], p[i0 + 1], p[i0 + 2]]
+                        } else {
+                            // The last block row, cut short by n.
+                            std::array::from_fn(|r| p.get(i0 + r).copied().unwrap_or(0.0))
+                        };
+                        for (cc, acc) in acc.iter_mut().enumerate() {
+                            *acc += b[3 * cc] * x[0];
+                            *acc += b[3 * cc + 1] * x[1];
+                            *acc += b[3 * cc + 2] * x[2];
+                        }
+                    }
+                    for (cc, qj) in qs.iter_mut().enumerate() {
+                        *qj = acc[cc];
+                        dot += acc[cc] * p[3 * jb + cc];
+                    }
+                }
+                part[0] = dot;
+            });
+        partial.iter().map(|p| p[0]).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linear_solver::symmetric_mat_vec;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    /// A symmetric matrix of `n` rows with pseudo-random entries on a
+    /// pseudo-random pattern (blocks cut anywhere: n need not be 3k).
+    fn random_symmetric(n: usize, seed: u64) -> SparseColMat<usize, f64> {
+        let mut s = seed;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 4.0 + next()));
+            for _ in 0..4 {
+                let j = (next() * n as f64) as usize % n;
+                if j != i {
+                    let v = next() - 0.5;
+                    t.push(Triplet::new(i, j, v));
+                    t.push(Triplet::new(j, i, v));
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn products_are_bit_identical_to_the_scalar_product() {
+        for (n, seed) in [(1, 1), (2, 2), (7, 3), (300, 4), (3 * 3072 + 2, 5)] {
+            let a = random_symmetric(n, seed);
+            let mut b = BlockCsc3::new();
+            b.update(a.as_ref()).unwrap();
+            for round in 0..2 {
+                let x: Vec<f64> = (0..n)
+                    .map(|i| ((i * 7 + round) % 11) as f64 - 5.3)
+                    .collect();
+                let mut y_scalar = vec![0.0; n];
+                symmetric_mat_vec(a.as_ref(), &x, &mut y_scalar);
+                let mut y = vec![0.0; n];
+                let mut partial = vec![[0.0; 2]; n.div_ceil(3 * CHUNK)];
+                let dot = b.mat_vec_dot(&x, &mut y, &mut partial);
+                assert_eq!(y, y_scalar, "n = {n}");
+                let expected: f64 = y_scalar.iter().zip(&x).map(|(y, x)| y * x).sum();
+                assert!((dot - expected).abs() <= 1e-12 * expected.abs().max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn new_values_on_the_same_pattern_are_refilled_and_a_new_pattern_is_analyzed() {
+        let a = random_symmetric(50, 7);
+        let mut b = BlockCsc3::new();
+        b.update(a.as_ref()).unwrap();
+        // Same pattern, doubled values.
+        let doubled = SparseColMat::<usize, f64>::new(
+            a.symbolic().to_owned().unwrap(),
+            a.val().iter().map(|v| 2.0 * v).collect(),
+        );
+        b.update(doubled.as_ref()).unwrap();
+        let x: Vec<f64> = (0..50).map(|i| i as f64 * 0.1 - 2.0).collect();
+        let (mut y, mut y_ref) = (vec![0.0; 50], vec![0.0; 50]);
+        let mut partial = vec![[0.0; 2]; 1];
+        b.mat_vec_dot(&x, &mut y, &mut partial);
+        symmetric_mat_vec(doubled.as_ref(), &x, &mut y_ref);
+        assert_eq!(y, y_ref);
+        // Another pattern and size.
+        let c = random_symmetric(31, 8);
+        b.update(c.as_ref()).unwrap();
+        assert_eq!(b.nrows(), 31);
+        let x = vec![1.0; 31];
+        let (mut y, mut y_ref) = (vec![0.0; 31], vec![0.0; 31]);
+        b.mat_vec_dot(&x, &mut y, &mut partial);
+        symmetric_mat_vec(c.as_ref(), &x, &mut y_ref);
+        assert_eq!(y, y_ref);
+    }
+}
