@@ -22,6 +22,33 @@ use rayon::prelude::*;
 /// every partial sum) never depends on the thread count.
 const CHUNK: usize = 1024;
 
+/// Refills the chunks `c0..c1` of block columns (each `CHUNK` wide, the
+/// last cut at `nb`), whose blocks are `blocks`: halves by `rayon::join`
+/// until one chunk is left, so no work list is allocated and the split is
+/// the same for any thread count (the chunks' slices are disjoint anyway).
+fn split_fill<F: Fn(usize, usize, &mut [[f64; 9]]) + Sync>(
+    c0: usize,
+    c1: usize,
+    nb: usize,
+    bptr: &[usize],
+    blocks: &mut [[f64; 9]],
+    fill: &F,
+) {
+    let column = |c: usize| (c * CHUNK).min(nb);
+    if c1 <= c0 + 1 {
+        if c1 > c0 {
+            fill(column(c0), column(c1), blocks);
+        }
+        return;
+    }
+    let mid = (c0 + c1) / 2;
+    let (left, right) = blocks.split_at_mut(bptr[column(mid)] - bptr[column(c0)]);
+    rayon::join(
+        || split_fill(c0, mid, nb, bptr, left, fill),
+        || split_fill(mid, c1, nb, bptr, right, fill),
+    );
+}
+
 /// A symmetric matrix with both triangles stored, in 3×3 blocks by block
 /// column (see the [module docs](self)).
 #[derive(Debug, Clone, Default)]
@@ -59,19 +86,10 @@ impl BlockCsc3 {
         if self.n != a.nrows() || self.source_col_ptr != col_ptr || self.source_row_idx != row_idx {
             self.analyze(a.nrows(), col_ptr, row_idx)?;
         }
-        // Split the blocks at the chunks' block columns, then refill each
-        // chunk's blocks in parallel (disjoint slices: no reduction).
         let nb = self.n.div_ceil(3);
-        let mut rest = self.val.as_mut_slice();
-        let mut chunks = Vec::with_capacity(nb.div_ceil(CHUNK));
-        for c in 0..nb.div_ceil(CHUNK) {
-            let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(nb));
-            let (head, tail) = rest.split_at_mut(self.col_ptr[hi] - self.col_ptr[lo]);
-            chunks.push((lo, hi, head));
-            rest = tail;
-        }
-        let (n, bptr, brow) = (self.n, &self.col_ptr, &self.row_idx);
-        chunks.into_par_iter().for_each(|(lo, hi, blocks)| {
+        let (n, bptr, brow) = (self.n, self.col_ptr.as_slice(), self.row_idx.as_slice());
+        // One chunk of block columns: its blocks are `blocks`.
+        let fill = |lo: usize, hi: usize, blocks: &mut [[f64; 9]]| {
             let base = bptr[lo];
             for jb in lo..hi {
                 let slots = bptr[jb] - base..bptr[jb + 1] - base;
@@ -88,7 +106,8 @@ impl BlockCsc3 {
                     }
                 }
             }
-        });
+        };
+        split_fill(0, nb.div_ceil(CHUNK), nb, bptr, &mut self.val, &fill);
         Some(())
     }
 

@@ -981,15 +981,21 @@ impl LinearSolver for Pcg {
     }
 }
 
-/// Systems with at least this many unknowns go to [`Pcg`] in [`Auto`]
-/// (measured: see BENCHMARKS.md).
-pub const AUTO_PCG_FROM: usize = 20_000;
+/// Systems with at least this many unknowns go to [`Pcg`] in [`Auto`].
+///
+/// Measured (BENCHMARKS.md, session 5): on the Neo-Hookean benchmark cube,
+/// one thread, PCG's step is 1.2× faster than Cholesky's at 2k unknowns and
+/// 2–2.8× from 9k on. The threshold stays above the first crossover
+/// because CG's iteration count grows with the condition number (stiff
+/// contact barriers, cloth, 10⁴ modulus ratios), a direct solve's cost does
+/// not, and below 10k unknowns a step costs tens of milliseconds either way.
+pub const AUTO_PCG_FROM: usize = 10_000;
 
 /// The default linear solver of [`crate::newton::Newton`]: sparse
 /// [`Cholesky`] for systems of fewer than [`Auto::pcg_from`] unknowns,
 /// inexact-Newton [`Pcg`] ([`Pcg::inexact_newton`]: block Jacobi, warm
-/// starts, Eisenstat–Walker forcing) from there, the faster of the two at
-/// each size on the benchmark cube (BENCHMARKS.md).
+/// starts, Eisenstat–Walker forcing) from there ([`AUTO_PCG_FROM`] says
+/// why there).
 #[derive(Debug)]
 pub struct Auto {
     /// Size from which PCG is used (default [`AUTO_PCG_FROM`]).

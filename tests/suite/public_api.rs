@@ -6,9 +6,10 @@
 //! re-exports `ergon::prelude`. If a built-in ever reached for a crate-private item, this
 //! test would stop compiling. Each mounted copy is then exercised once and
 //! compared with the crate's own copy (same source, so results must agree to
-//! the last bit) and with AD (materials) or with `ergon::check` (the seven
-//! stencils); `TEMPLATE.rs` is mounted as a working `MyMaterial` and checked
-//! like a built-in.
+//! the last bit) and with AD (materials) or with `ergon::check` (the
+//! stencils, the contact distances and barriers among them); `TEMPLATE.rs`
+//! is mounted as a working `MyMaterial` and checked like a built-in.
+//! `every_energy_file_is_mounted` fails when a new file is not.
 
 #[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/anchor.rs"]
@@ -27,14 +28,29 @@ mod dihedral_bending;
 #[path = "../../energies/distance.rs"]
 mod distance;
 #[allow(dead_code)] // accessors this test does not call
+#[path = "../../energies/edge_edge_barrier.rs"]
+mod edge_edge_barrier;
+#[path = "../../energies/edge_edge_distance.rs"]
+mod edge_edge_distance;
+#[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/half_space_barrier.rs"]
 mod half_space_barrier;
+#[allow(dead_code)] // accessors this test does not call
+#[path = "../../energies/holzapfel_gasser_ogden.rs"]
+mod holzapfel_gasser_ogden;
 #[path = "../../energies/linear_elastic.rs"]
 mod linear_elastic;
 #[path = "../../energies/mooney_rivlin.rs"]
 mod mooney_rivlin;
 #[path = "../../energies/neo_hookean.rs"]
 mod neo_hookean;
+#[path = "../../energies/ogden.rs"]
+mod ogden;
+#[allow(dead_code)] // accessors this test does not call
+#[path = "../../energies/point_triangle_barrier.rs"]
+mod point_triangle_barrier;
+#[path = "../../energies/point_triangle_distance.rs"]
+mod point_triangle_distance;
 #[allow(dead_code)] // accessors this test does not call
 #[path = "../../energies/spring.rs"]
 mod spring;
@@ -42,6 +58,8 @@ mod spring;
 mod stable_neo_hookean;
 #[path = "../../energies/stvk.rs"]
 mod stvk;
+#[path = "../../energies/symmetric_dirichlet.rs"]
+mod symmetric_dirichlet;
 #[path = "../../energies/TEMPLATE.rs"]
 mod template;
 #[allow(dead_code)] // accessors this test does not call
@@ -115,6 +133,22 @@ fn every_builtin_compiles_against_the_public_prelude() {
         "MooneyRivlin",
         &mooney_rivlin::MooneyRivlin::from_lame(l, 0.3).unwrap(),
         &energies::MooneyRivlin::from_lame(l, 0.3).unwrap(),
+    );
+    same_material(
+        "Ogden",
+        &ogden::Ogden::from_lame(l, 1.7).unwrap(),
+        &energies::Ogden::from_lame(l, 1.7).unwrap(),
+    );
+    same_material(
+        "SymmetricDirichlet",
+        &symmetric_dirichlet::SymmetricDirichlet::new(l.mu).unwrap(),
+        &energies::SymmetricDirichlet::new(l.mu).unwrap(),
+    );
+    let fiber = Vector3::new(1.0, 0.4, -0.2).normalize();
+    same_material(
+        "HolzapfelGasserOgden",
+        &holzapfel_gasser_ogden::HolzapfelGasserOgden::new(l, 2.0 * l.mu, 1.5, 0.0, fiber).unwrap(),
+        &energies::HolzapfelGasserOgden::new(l, 2.0 * l.mu, 1.5, 0.0, fiber).unwrap(),
     );
     // The mounted copy keeps its typed error.
     assert!(matches!(
@@ -227,6 +261,43 @@ fn every_builtin_stencil_compiles_against_the_public_prelude() {
         &energies::HalfSpaceBarrier::new(n, 0.0, 0.1).unwrap(),
         &[v(0.3, 0.2, 0.04)],
     );
+    // Contact: a point above a triangle, two skew edges, within d̂ = 0.5.
+    let pt = [
+        v(0.3, 0.2, 0.15),
+        v(0.0, 0.0, 0.0),
+        v(1.0, 0.0, 0.0),
+        v(0.0, 1.0, 0.0),
+    ];
+    same_stencil(
+        "PointTriangleDistance",
+        &point_triangle_distance::PointTriangleDistance,
+        &energies::PointTriangleDistance,
+        &pt,
+    );
+    same_stencil(
+        "PointTriangleBarrier",
+        &point_triangle_barrier::PointTriangleBarrier::new(0.5).unwrap(),
+        &energies::PointTriangleBarrier::new(0.5).unwrap(),
+        &pt,
+    );
+    let ee = [
+        v(0.0, 0.0, 0.0),
+        v(1.0, 0.1, 0.0),
+        v(0.4, -0.5, 0.2),
+        v(0.5, 0.6, 0.25),
+    ];
+    same_stencil(
+        "EdgeEdgeDistance",
+        &edge_edge_distance::EdgeEdgeDistance,
+        &energies::EdgeEdgeDistance,
+        &ee,
+    );
+    same_stencil(
+        "EdgeEdgeBarrier",
+        &edge_edge_barrier::EdgeEdgeBarrier::new(&ee, 0.5).unwrap(),
+        &energies::EdgeEdgeBarrier::new(&ee, 0.5).unwrap(),
+        &ee,
+    );
     // The mounted copies keep their typed errors.
     assert!(matches!(
         distance::Distance::new(&[edge[0], edge[0]]),
@@ -236,6 +307,28 @@ fn every_builtin_stencil_compiles_against_the_public_prelude() {
         anchor::Anchor::new(p).unwrap().with_stiffness(-1.0),
         Err(Error::InvalidParameter { .. })
     ));
+}
+
+/// Every `.rs` file of `energies/` (but `mod.rs`) is mounted above: a new
+/// energy cannot skip the public-prelude check.
+#[test]
+fn every_energy_file_is_mounted() {
+    let this = include_str!("public_api.rs");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/energies");
+    let mut missing = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let name = entry.unwrap().file_name().into_string().unwrap();
+        if name.ends_with(".rs") && name != "mod.rs" {
+            let mount = format!("#[path = \"../../energies/{name}\"]");
+            if !this.contains(&mount) {
+                missing.push(name);
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "energies/ files not mounted here: {missing:?}"
+    );
 }
 
 #[test]
