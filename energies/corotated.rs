@@ -57,15 +57,19 @@ impl EnergyDensity for Corotated {
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
-        Evaluation::from_closed_forms(
-            need,
-            || self.psi(f),
-            || self.closed_stress(f),
-            |projection| {
+        match need {
+            Need::Energy => Evaluation::value_only(self.psi(f)),
+            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Hessian(projection) => {
                 let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
-                (value, gradient, self.closed_projection(f, &a, projection))
-            },
-        )
+                let hessian = self.closed_projection(f, &a, projection);
+                Evaluation {
+                    value,
+                    gradient,
+                    hessian,
+                }
+            }
+        }
     }
 }
 
