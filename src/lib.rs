@@ -93,8 +93,8 @@
 //! constraints, Lamé parameters from Young's modulus and Poisson's ratio, the linear, StVK,
 //! corotated and Neo-Hookean densities, explicit (forward Euler, midpoint, Runge–Kutta) vs
 //! implicit Euler, and (X)PBD. "The lecture's form" of an energy, in these docs, is the formula as
-//! written on those slides; a few older comments call the lecture "the seed". Each energy's
-//! docs also cite the paper or book the formula comes from.
+//! written on those slides. Each energy's docs also cite the paper or book the formula comes
+//! from.
 #![warn(missing_docs)]
 
 pub mod ad;

@@ -1,5 +1,5 @@
 //! Explicit integrators: they need only forces f(x) = −∇W(x), never a
-//! Hessian, and are conditionally stable (the seed: "easy to implement,
+//! Hessian, and are conditionally stable (the lecture: "easy to implement,
 //! conditionally stable").
 //!
 //! All of them integrate the first-order system ẋ = v, v̇ = a(x) with
@@ -180,7 +180,7 @@ impl RungeKutta {
     }
 
     /// Integrate M ẍ = f (default, [`Dynamics::Newtonian`]) or the
-    /// first-order M ẋ = f ([`Dynamics::Overdamped`], the seed's
+    /// first-order M ẋ = f ([`Dynamics::Overdamped`], the lecture's
     /// particle-on-line: forward Euler then gives x⁺ = x + h M⁻¹ f(x); the
     /// stored velocity is (x⁺ − x)/h).
     pub fn with_dynamics(mut self, dynamics: Dynamics) -> Self {
@@ -188,7 +188,7 @@ impl RungeKutta {
         self
     }
 
-    /// Forward (explicit) Euler, the seed's first form:
+    /// Forward (explicit) Euler, the lecture's first form:
     /// v⁺ = v + h M⁻¹ f(x), x⁺ = x + h v.
     pub fn forward_euler() -> Self {
         Self::new("forward Euler", vec![vec![]], vec![1.0])

@@ -11,7 +11,7 @@
 //! DOFs, started from x̂ (or from x_n when x̂ is inadmissible, e.g. inverted).
 //!
 //! [`Dynamics::Overdamped`] integrates the first-order system M ẋ = f
-//! instead (the seed's particle-on-line, Baraff & Witkin 1997): then
+//! instead (the lecture's particle-on-line, Baraff & Witkin 1997): then
 //! e(x) = 1/(2h) (x − x_n)ᵀ M (x − x_n) + W(x), whose stationarity condition
 //! is M (x_{n+1} − x_n)/h = f(x_{n+1}), and the stored velocity is ẋ_{n+1}.
 

@@ -35,8 +35,8 @@
 //! NaN, or a non-finite gradient) is an error.
 
 use crate::error::{Error, Result};
-use crate::line_search::LineSearch;
-use crate::linear_solver::{Auto, LinearSolveInfo, LinearSolver};
+use crate::line_search::{LineSearch, LineSearchResult};
+use crate::linear_solver::{Auto, LinearSolver};
 use crate::projection::Projection;
 use crate::report::{NewtonIteration, NewtonReport, Termination};
 use faer::sparse::SparseColMatRef;
@@ -234,27 +234,9 @@ impl Newton {
         z: &mut [f64],
     ) -> Result<NewtonReport> {
         let start = Instant::now();
-        self.settings.validate()?;
-        let m = objective.dimension();
-        if z.len() != m {
-            return Err(Error::SizeMismatch {
-                context: "Newton::minimize: z".into(),
-                expected: m,
-                got: z.len(),
-            });
-        }
-        for v in [&mut self.g, &mut self.d, &mut self.rhs, &mut self.trial] {
-            v.resize(m, 0.0);
-        }
+        let mut energy = self.begin(objective, z)?;
         let s = self.settings;
         let scale = objective.step_scale();
-        let mut energy = objective.value(z);
-        if !energy.is_finite() {
-            let at = located(objective, z);
-            return Err(Error::Inadmissible(format!(
-                "Newton start: objective = {energy}{at}"
-            )));
-        }
         let initial_energy = energy;
         self.solver.begin_sequence();
         let mut iterations = Vec::with_capacity(s.max_iterations);
@@ -281,27 +263,14 @@ impl Newton {
                     termination = Termination::LinearSolverFailed;
                     linear_solver_error = Some(e);
                     iterations.push(NewtonIteration {
-                        energy,
-                        gradient_norm,
                         step_norm: f64::NAN,
                         decrement: f64::NAN,
-                        alpha: 0.0,
-                        backtracks: 0,
-                        steepest_descent: false,
-                        residual_step: false,
-                        linear: LinearSolveInfo::default(),
-                        assembly_time,
+                        ..NewtonIteration::at(energy, gradient_norm, assembly_time)
                     });
                     break;
                 }
             };
-            let mut slope: f64 = self.g.iter().zip(&self.d).map(|(g, d)| g * d).sum();
-            let mut steepest_descent = false;
-            if (slope.is_nan() || slope >= 0.0) && gradient_norm > 0.0 {
-                self.d.copy_from_slice(&self.rhs);
-                slope = -gradient_norm * gradient_norm;
-                steepest_descent = true;
-            }
+            let (slope, steepest_descent) = self.descent_direction(gradient_norm);
             let step_norm = self.d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let decrement = -slope;
             residual = match s.convergence {
@@ -323,37 +292,22 @@ impl Newton {
                     bound.min(1.0)
                 }
             };
-            let (d, trial) = (&self.d, &mut self.trial);
             let result = if gradient_norm == 0.0 || (at_roundoff && !converged) {
-                crate::line_search::LineSearchResult {
+                LineSearchResult {
                     alpha: None,
                     value: energy,
                     backtracks: 0,
                 }
             } else {
-                s.line_search
-                    .search(energy, slope, step_norm, alpha_max, |alpha| {
-                        for ((t, zi), di) in trial.iter_mut().zip(z.iter()).zip(d) {
-                            *t = zi + alpha * di;
-                        }
-                        if objective.is_step_valid(z, trial) {
-                            objective.value(trial)
-                        } else {
-                            f64::INFINITY
-                        }
-                    })
+                self.line_search(objective, z, energy, slope, step_norm, alpha_max)
             };
             let mut it = NewtonIteration {
-                energy,
-                gradient_norm,
                 step_norm,
                 decrement,
-                alpha: 0.0,
                 backtracks: result.backtracks,
                 steepest_descent,
-                residual_step: false,
                 linear,
-                assembly_time,
+                ..NewtonIteration::at(energy, gradient_norm, assembly_time)
             };
             if let Some(alpha) = result.alpha {
                 // The last value() call was at this α: `trial` holds it.
@@ -376,30 +330,12 @@ impl Newton {
                 let tiny = 0.5 * decrement <= f64::EPSILON.sqrt() * energy.abs();
                 // (Only when the full step is admissible: ᾱ = 1 and valid.)
                 if tiny && alpha_max >= 1.0 {
-                    for ((t, zi), di) in self.trial.iter_mut().zip(z.iter()).zip(&self.d) {
-                        *t = zi + di;
-                    }
-                    let e1 = if objective.is_step_valid(z, &self.trial) {
-                        objective.value(&self.trial)
-                    } else {
-                        f64::NAN
-                    };
-                    if e1.is_finite() {
-                        // Both norms from `gradient`: the assembled one may
-                        // differ from it in the last bits, and at round-off
-                        // that difference alone could pass for progress.
-                        objective.gradient(&self.trial, &mut self.rhs);
-                        let g1 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-                        objective.gradient(z, &mut self.rhs);
-                        let g0 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-                        if g1 < g0 {
-                            let last = iterations.last_mut().expect("pushed above");
-                            last.alpha = 1.0;
-                            last.residual_step = true;
-                            z.copy_from_slice(&self.trial);
-                            energy = e1;
-                            continue;
-                        }
+                    if let Some(e1) = self.residual_step(objective, z) {
+                        let last = iterations.last_mut().expect("pushed above");
+                        last.alpha = 1.0;
+                        last.residual_step = true;
+                        energy = e1;
+                        continue;
                     }
                 }
                 termination = if tiny {
@@ -420,6 +356,101 @@ impl Newton {
             time: start.elapsed(),
             linear_solver_error,
         })
+    }
+}
+
+impl Newton {
+    /// Checks the settings and the sizes, sizes the buffers, and returns the
+    /// energy at the start `z`, which must be finite.
+    fn begin(&mut self, objective: &mut dyn Objective, z: &[f64]) -> Result<f64> {
+        self.settings.validate()?;
+        let m = objective.dimension();
+        if z.len() != m {
+            return Err(Error::SizeMismatch {
+                context: "Newton::minimize: z".into(),
+                expected: m,
+                got: z.len(),
+            });
+        }
+        for v in [&mut self.g, &mut self.d, &mut self.rhs, &mut self.trial] {
+            v.resize(m, 0.0);
+        }
+        let energy = objective.value(z);
+        if !energy.is_finite() {
+            let at = located(objective, z);
+            return Err(Error::Inadmissible(format!(
+                "Newton start: objective = {energy}{at}"
+            )));
+        }
+        Ok(energy)
+    }
+
+    /// Makes `d` (the linear solve's answer to H d = −g) a descent
+    /// direction: if gᵀd is not negative it becomes −g (steepest descent).
+    /// Returns gᵀd and whether it fell back.
+    fn descent_direction(&mut self, gradient_norm: f64) -> (f64, bool) {
+        let slope: f64 = self.g.iter().zip(&self.d).map(|(g, d)| g * d).sum();
+        if (slope.is_nan() || slope >= 0.0) && gradient_norm > 0.0 {
+            self.d.copy_from_slice(&self.rhs);
+            return (-gradient_norm * gradient_norm, true);
+        }
+        (slope, false)
+    }
+
+    /// The settings' line search along `d` from `z` (energy `energy`,
+    /// slope gᵀd), up to `alpha_max`; invalid trial steps
+    /// ([`Objective::is_step_valid`]) count as +∞. `trial` holds the last
+    /// point evaluated.
+    fn line_search(
+        &mut self,
+        objective: &mut dyn Objective,
+        z: &[f64],
+        energy: f64,
+        slope: f64,
+        step_norm: f64,
+        alpha_max: f64,
+    ) -> LineSearchResult {
+        let (d, trial) = (&self.d, &mut self.trial);
+        self.settings
+            .line_search
+            .search(energy, slope, step_norm, alpha_max, |alpha| {
+                for ((t, zi), di) in trial.iter_mut().zip(z.iter()).zip(d) {
+                    *t = zi + alpha * di;
+                }
+                if objective.is_step_valid(z, trial) {
+                    objective.value(trial)
+                } else {
+                    f64::INFINITY
+                }
+            })
+    }
+
+    /// The round-off fallback's full step z + d, taken (z updated, the new
+    /// energy returned) if it is valid, finite, and reduces ‖∇e‖. Both norms
+    /// come from `gradient`: the assembled one may differ from it in the
+    /// last bits, and at round-off that difference alone could pass for
+    /// progress.
+    fn residual_step(&mut self, objective: &mut dyn Objective, z: &mut [f64]) -> Option<f64> {
+        for ((t, zi), di) in self.trial.iter_mut().zip(z.iter()).zip(&self.d) {
+            *t = zi + di;
+        }
+        if !objective.is_step_valid(z, &self.trial) {
+            return None;
+        }
+        let e1 = objective.value(&self.trial);
+        if !e1.is_finite() {
+            return None;
+        }
+        objective.gradient(&self.trial, &mut self.rhs);
+        let g1 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        objective.gradient(z, &mut self.rhs);
+        let g0 = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if g1 < g0 {
+            z.copy_from_slice(&self.trial);
+            Some(e1)
+        } else {
+            None
+        }
     }
 }
 

@@ -41,13 +41,33 @@ pub struct NewtonIteration {
     /// a non-descent direction).
     pub steepest_descent: bool,
     /// `true` when the Armijo search failed at round-off level and the full
-    /// step was taken because it halved ‖∇e‖ (see [`crate::newton`]); the
+    /// step was taken because it reduced ‖∇e‖ (see [`crate::newton`]); the
     /// energy may then change by rounding noise only.
     pub residual_step: bool,
     /// The linear solve.
     pub linear: LinearSolveInfo,
     /// Wall time of gradient + Hessian assembly.
     pub assembly_time: Duration,
+}
+
+impl NewtonIteration {
+    /// The record of an iteration at energy `energy` and gradient norm
+    /// `gradient_norm` before its direction and step are known: zero
+    /// step, no backtracks, no fallbacks, a default linear solve.
+    pub(crate) fn at(energy: f64, gradient_norm: f64, assembly_time: Duration) -> Self {
+        Self {
+            energy,
+            gradient_norm,
+            step_norm: 0.0,
+            decrement: 0.0,
+            alpha: 0.0,
+            backtracks: 0,
+            steepest_descent: false,
+            residual_step: false,
+            linear: LinearSolveInfo::default(),
+            assembly_time,
+        }
+    }
 }
 
 /// The result of one Newton minimization.
