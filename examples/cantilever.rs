@@ -143,7 +143,5 @@ fn run(args: &Args, out: &Path) -> Result<()> {
 /// run by `cargo test --all-targets` (CI: the README's test command).
 #[test]
 fn short_mode() -> Result<()> {
-    let (args, out) = Args::short("cantilever");
-    run(&args, &out)?;
-    common::check_output(&out)
+    common::run_short("cantilever", run)
 }

@@ -97,7 +97,5 @@ fn lowest(sys: &System) -> f64 {
 /// run by `cargo test --all-targets` (CI: the README's test command).
 #[test]
 fn short_mode() -> Result<()> {
-    let (args, out) = Args::short("jelly");
-    run(&args, &out)?;
-    common::check_output(&out)
+    common::run_short("jelly", run)
 }

@@ -115,7 +115,5 @@ fn snapshot(mpm: &Mpm, camera: &Camera, path: &std::path::Path) -> Result<()> {
 /// run by `cargo test --all-targets` (CI: the README's test command).
 #[test]
 fn short_mode() -> Result<()> {
-    let (args, out) = Args::short("mpm_jelly");
-    run(&args, &out)?;
-    common::check_output(&out)
+    common::run_short("mpm_jelly", run)
 }

@@ -133,7 +133,5 @@ fn snapshot(mpm: &Mpm, camera: &Camera, snow: u32, path: &std::path::Path) -> Re
 /// run by `cargo test --all-targets` (CI: the README's test command).
 #[test]
 fn short_mode() -> Result<()> {
-    let (args, out) = Args::short("mpm_snow");
-    run(&args, &out)?;
-    common::check_output(&out)
+    common::run_short("mpm_snow", run)
 }

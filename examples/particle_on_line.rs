@@ -96,7 +96,5 @@ fn run(args: &Args, out: &Path) -> Result<()> {
 /// run by `cargo test --all-targets` (CI: the README's test command).
 #[test]
 fn short_mode() -> Result<()> {
-    let (args, out) = Args::short("particle_on_line");
-    run(&args, &out)?;
-    common::check_output(&out)
+    common::run_short("particle_on_line", run)
 }

@@ -46,27 +46,28 @@ impl Args {
             .unwrap_or_else(|| PathBuf::from("out").join(name));
         (args, out)
     }
-
-    /// The short mode `cargo test --all-targets` runs: 2 frames, no progress
-    /// bar, output in a fresh folder under the system's temporary directory.
-    pub fn short(name: &str) -> (Self, PathBuf) {
-        let out = std::env::temp_dir().join(format!("ergon-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&out);
-        let args = Self {
-            frames: Some(2),
-            h: None,
-            out: Some(out.clone()),
-            integrator: None,
-            quiet: true,
-        };
-        (args, out)
-    }
 }
 
-/// Checks that a run wrote something into `out` (then removes the folder).
-pub fn check_output(out: &std::path::Path) -> Result<()> {
-    let files = std::fs::read_dir(out)?.count();
-    std::fs::remove_dir_all(out)?;
+/// The short mode `cargo test --all-targets` runs: the scene `run` of example
+/// `name` for 2 frames, no progress bar, into a fresh folder under the
+/// system's temporary directory, which must then hold some output (and is
+/// removed).
+pub fn run_short(
+    name: &str,
+    run: impl FnOnce(&Args, &std::path::Path) -> Result<()>,
+) -> Result<()> {
+    let out = std::env::temp_dir().join(format!("ergon-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let args = Args {
+        frames: Some(2),
+        h: None,
+        out: Some(out.clone()),
+        integrator: None,
+        quiet: true,
+    };
+    run(&args, &out)?;
+    let files = std::fs::read_dir(&out)?.count();
+    std::fs::remove_dir_all(&out)?;
     if files == 0 {
         return Err(Error::InvalidInput(format!(
             "nothing written to {}",

@@ -34,7 +34,8 @@
 //! ([`crate::IsotropicDensity`]) avoid most of the cost: AD runs over three
 //! numbers and the chain rule to F is closed form. The measured times and
 //! instruction counts of every strategy, hand-coded kernels included, are in
-//! `BENCHMARKS.md` ("AD strategies"; `cargo bench --bench ad`), not here, where they would go stale.
+//! `BENCHMARKS.md` ("AD strategies"; `cargo bench --bench ad`), not here,
+//! where they would go stale.
 
 use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
@@ -427,23 +428,15 @@ mod tests {
     fn every_elementary_function_of_the_tape_matches_num_dual() {
         fn one<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) {
             let (psi, g, h) = reference::<_, D, DD>(&Elementary, f);
-            let tape = psi_stress_tangent::<_, D, DD>(&Elementary, f);
-            {
-                let (name, (e, p, a)) = ("tape", tape);
-                assert_close(&format!("{name} D={D} ψ"), &[e], &[psi], 1e-13);
-                assert_close(
-                    &format!("{name} D={D} P"),
-                    p.as_slice(),
-                    g.as_slice(),
-                    1e-12,
-                );
-                assert_close(
-                    &format!("{name} D={D} ∂P/∂F"),
-                    a.as_slice(),
-                    h.as_slice(),
-                    1e-12,
-                );
-            }
+            let (e, p, a) = psi_stress_tangent::<_, D, DD>(&Elementary, f);
+            assert_close(&format!("tape D={D} ψ"), &[e], &[psi], 1e-13);
+            assert_close(&format!("tape D={D} P"), p.as_slice(), g.as_slice(), 1e-12);
+            assert_close(
+                &format!("tape D={D} ∂P/∂F"),
+                a.as_slice(),
+                h.as_slice(),
+                1e-12,
+            );
         }
         one::<2, 4>(&Matrix2::new(1.1, 0.3, -0.1, 0.9));
         one::<3, 9>(&Matrix3::new(

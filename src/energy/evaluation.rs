@@ -101,39 +101,13 @@ impl<G: Zeroed, H: Zeroed> Evaluation<G, H> {
     }
 }
 
-impl<G: Zeroed, H: Zeroed> Evaluation<G, H> {
-    /// What `need` asks for, from an energy's closed forms: `value()` for
-    /// [`Need::Energy`], `value()` and `gradient()` for [`Need::Gradient`],
-    /// and `hessian(projection)`, which returns the value, the gradient and
-    /// the Hessian projected as asked, for [`Need::Hessian`]. A hand-coded
-    /// `evaluate` is this one call.
-    #[inline]
-    pub fn from_closed_forms(
-        need: Need,
-        value: impl FnOnce() -> f64,
-        gradient: impl FnOnce() -> G,
-        hessian: impl FnOnce(Projection) -> (f64, G, H),
-    ) -> Self {
-        match need {
-            Need::Energy => Self::value_only(value()),
-            Need::Gradient => Self::with_gradient(value(), gradient()),
-            Need::Hessian(projection) => {
-                let (value, gradient, hessian) = hessian(projection);
-                Self {
-                    value,
-                    gradient,
-                    hessian,
-                }
-            }
-        }
-    }
-}
-
 impl<const K: usize> StencilEvaluation<K> {
-    /// [`Evaluation::from_closed_forms`] for a stencil whose closed forms
-    /// give the exact Hessian (`energy_gradient_hessian` returns E, ∂E/∂x
-    /// and ∂²E/∂x²): the Hessian is projected numerically
-    /// ([`project_symmetric`]) as `need` says.
+    /// What `need` asks for, from a stencil's closed forms: `energy()` for
+    /// [`Need::Energy`], `energy()` and `gradient()` for [`Need::Gradient`],
+    /// and for [`Need::Hessian`] `energy_gradient_hessian()` (E, ∂E/∂x and
+    /// the exact ∂²E/∂x²) with the Hessian projected numerically
+    /// ([`project_symmetric`]). A hand-coded stencil's `evaluate` is this
+    /// one call.
     #[inline]
     pub fn from_exact_hessian(
         need: Need,
@@ -141,10 +115,18 @@ impl<const K: usize> StencilEvaluation<K> {
         gradient: impl FnOnce() -> SVector<f64, K>,
         energy_gradient_hessian: impl FnOnce() -> (f64, SVector<f64, K>, SMatrix<f64, K, K>),
     ) -> Self {
-        Self::from_closed_forms(need, energy, gradient, |projection| {
-            let (value, gradient, hessian) = energy_gradient_hessian();
-            (value, gradient, project_symmetric(&hessian, projection))
-        })
+        match need {
+            Need::Energy => Self::value_only(energy()),
+            Need::Gradient => Self::with_gradient(energy(), gradient()),
+            Need::Hessian(projection) => {
+                let (value, gradient, hessian) = energy_gradient_hessian();
+                Self {
+                    value,
+                    gradient,
+                    hessian: project_symmetric(&hessian, projection),
+                }
+            }
+        }
     }
 }
 

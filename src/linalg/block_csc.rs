@@ -15,6 +15,7 @@
 //! The pattern is analyzed once ([`BlockCsc3::update`] compares it with the
 //! last one) and the values are refilled in place on every update.
 
+use super::Pattern;
 use faer::sparse::SparseColMatRef;
 use rayon::prelude::*;
 
@@ -55,8 +56,7 @@ fn split_fill<F: Fn(usize, usize, &mut [[f64; 9]]) + Sync>(
 pub struct BlockCsc3 {
     n: usize,
     /// The scalar pattern this structure was built from.
-    source_col_ptr: Vec<usize>,
-    source_row_idx: Vec<usize>,
+    source: Pattern,
     /// Block column J holds blocks `col_ptr[J]..col_ptr[J + 1]`.
     col_ptr: Vec<usize>,
     /// The block row of each block, ascending within a block column.
@@ -83,8 +83,9 @@ impl BlockCsc3 {
     pub fn update(&mut self, a: SparseColMatRef<'_, usize, f64>) -> Option<()> {
         let s = a.symbolic();
         let (col_ptr, row_idx, val) = (s.col_ptr(), s.row_idx(), a.val());
-        if self.n != a.nrows() || self.source_col_ptr != col_ptr || self.source_row_idx != row_idx {
+        if !self.source.matches(a) {
             self.analyze(a.nrows(), col_ptr, row_idx)?;
+            self.source = Pattern::of(a);
         }
         let nb = self.n.div_ceil(3);
         let (n, bptr, brow) = (self.n, self.col_ptr.as_slice(), self.row_idx.as_slice());
@@ -135,10 +136,6 @@ impl BlockCsc3 {
             self.col_ptr.push(self.row_idx.len());
         }
         self.val.resize(self.row_idx.len(), [0.0; 9]);
-        self.source_col_ptr.clear();
-        self.source_col_ptr.extend_from_slice(col_ptr);
-        self.source_row_idx.clear();
-        self.source_row_idx.extend_from_slice(row_idx);
         Some(())
     }
 

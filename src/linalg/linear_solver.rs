@@ -24,6 +24,7 @@
 
 pub use super::block_csc::BlockCsc3;
 pub use super::block_jacobi::BlockJacobi;
+use super::Pattern;
 use crate::error::{Error, LinearSolveFailure, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -75,30 +76,6 @@ pub trait LinearSolver: Send {
     /// their forcing term and pick their warm start by it; the default does
     /// nothing.
     fn begin_sequence(&mut self) {}
-}
-
-/// The sparsity pattern a solver was analyzed for.
-#[derive(Debug, Default, Clone, PartialEq)]
-struct Pattern {
-    n: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-}
-
-impl Pattern {
-    fn matches(&self, a: SparseColMatRef<'_, usize, f64>) -> bool {
-        let s = a.symbolic();
-        self.n == a.nrows() && self.col_ptr == s.col_ptr() && self.row_idx == s.row_idx()
-    }
-
-    fn of(a: SparseColMatRef<'_, usize, f64>) -> Self {
-        let s = a.symbolic();
-        Self {
-            n: a.nrows(),
-            col_ptr: s.col_ptr().to_vec(),
-            row_idx: s.row_idx().to_vec(),
-        }
-    }
 }
 
 /// Fill-reducing ordering of [`Cholesky`].

@@ -5,3 +5,32 @@ pub mod block_csc;
 pub mod block_jacobi;
 pub mod linear_solver;
 pub mod projection;
+
+use faer::sparse::SparseColMatRef;
+
+/// The sparsity pattern a solver (or a re-stored matrix) was built for:
+/// rebuilt only when a new matrix's pattern differs.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub(crate) struct Pattern {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl Pattern {
+    /// `true` if `a` has this pattern.
+    pub(crate) fn matches(&self, a: SparseColMatRef<'_, usize, f64>) -> bool {
+        let s = a.symbolic();
+        self.n == a.nrows() && self.col_ptr == s.col_ptr() && self.row_idx == s.row_idx()
+    }
+
+    /// The pattern of `a`.
+    pub(crate) fn of(a: SparseColMatRef<'_, usize, f64>) -> Self {
+        let s = a.symbolic();
+        Self {
+            n: a.nrows(),
+            col_ptr: s.col_ptr().to_vec(),
+            row_idx: s.row_idx().to_vec(),
+        }
+    }
+}
