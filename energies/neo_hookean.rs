@@ -57,12 +57,13 @@ impl EnergyDensity for NeoHookean {
             Need::Energy => Evaluation::value_only(self.psi(f)),
             Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
             Need::Hessian(projection) => {
-                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
-                let hessian = self.closed_projection(f, &a, projection);
+                let e = self.closed_psi_stress_tangent::<D, DD>(f);
+                if projection == Projection::None || !e.value.is_finite() {
+                    return e;
+                }
                 Evaluation {
-                    value,
-                    gradient,
-                    hessian,
+                    hessian: self.closed_projection(f, &e.hessian, projection),
+                    ..e
                 }
             }
         }
@@ -117,38 +118,40 @@ impl NeoHookean {
         p
     }
 
-    /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm.
+    /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm
+    /// (+∞ with zero derivatives where inadmissible or beyond f64).
+    #[inline]
     fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+    ) -> DensityEvaluation<D, DD> {
         let Some((ln_j, g)) = ln_det(f).zip(inverse(f)) else {
-            return (f64::INFINITY, SMatrix::zeros(), SMatrix::zeros());
+            return Evaluation::value_only(f64::INFINITY);
         };
         let Lame { mu, lambda, .. } = self.lame;
-        let mut p = f * mu + g.transpose() * (lambda * ln_j - mu);
-        let mut a: SMatrix<f64, DD, DD> = self.tangent_from_inverse(&g, ln_j);
-        let psi = overflow_to_inadmissible(
-            self.psi_from(f, ln_j),
-            &mut [p.as_mut_slice(), a.as_mut_slice()],
+        let mut e: DensityEvaluation<D, DD> = Evaluation {
+            value: self.psi_from(f, ln_j),
+            gradient: f * mu + g.transpose() * (lambda * ln_j - mu),
+            hessian: self.tangent_from_inverse(&g, ln_j),
+        };
+        e.value = overflow_to_inadmissible(
+            e.value,
+            &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
             || finite_entries(f),
         );
-        (psi, p, a)
+        e
     }
 
     /// Analytic eigensystem (Smith, De Goes, Kim 2019) with
     /// ψᵢ = μσᵢ + (λ ln J − μ)/σᵢ: shear μ + (μ − λ ln J)/(σᵢσⱼ), rotation
     /// μ + (λ ln J − μ)/(σᵢσⱼ), scaling ∂²ψ̂/∂σᵢ² = μ + (μ + λ − λ ln J)/σᵢ²,
-    /// ∂²ψ̂/∂σᵢ∂σⱼ = λ/(σᵢσⱼ). Zero for J ≤ 0 (as the tangent).
+    /// ∂²ψ̂/∂σᵢ∂σⱼ = λ/(σᵢσⱼ). For admissible F (finite ψ, J > 0) only.
     fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        if !self.psi(f).is_finite() {
-            return SMatrix::zeros();
-        }
         let Lame { mu, lambda, .. } = self.lame;
         let mut hessian: SMatrix<f64, DD, DD> = project_isotropic(f, a, projection, true, |s| {
             // A log of products, summed where the product leaves f64.
@@ -159,23 +162,22 @@ impl NeoHookean {
                 s.iter().map(|v| v.ln()).sum()
             };
             let c = mu - lambda * ln_j;
-            let pair = |i: usize, j: usize| s[i] * s[j];
+            let pairs = [s[0] * s[1], s[0] * s[2], s[1] * s[2]];
+            let square = |i: usize| s[i] * s[i];
             StretchHessian {
-                scaling: Matrix3::from_fn(|i, j| {
-                    if i == j {
-                        mu + (c + lambda) / (s[i] * s[i])
-                    } else {
-                        lambda / pair(i, j)
-                    }
-                }),
-                shear: [0, 1, 2].map(|p| {
-                    let (i, j) = [(0, 1), (0, 2), (1, 2)][p];
-                    mu + c / pair(i, j)
-                }),
-                rotation: [0, 1, 2].map(|p| {
-                    let (i, j) = [(0, 1), (0, 2), (1, 2)][p];
-                    mu - c / pair(i, j)
-                }),
+                scaling: Matrix3::new(
+                    mu + (c + lambda) / square(0),
+                    lambda / pairs[0],
+                    lambda / pairs[1],
+                    lambda / pairs[0],
+                    mu + (c + lambda) / square(1),
+                    lambda / pairs[2],
+                    lambda / pairs[1],
+                    lambda / pairs[2],
+                    mu + (c + lambda) / square(2),
+                ),
+                shear: [mu + c / pairs[0], mu + c / pairs[1], mu + c / pairs[2]],
+                rotation: [mu - c / pairs[0], mu - c / pairs[1], mu - c / pairs[2]],
             }
         });
         overflow_to_inadmissible(0.0, &mut [hessian.as_mut_slice()], || finite_entries(f));

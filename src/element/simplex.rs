@@ -130,14 +130,13 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
     }
 
     /// ∂²W/∂x² = V Bᵀ A B for the tangent A = ∂P/∂F, exploiting the
-    /// structure of B instead of forming it:
-    ///
-    /// 1. the vertex blocks H_cb = V Σⱼₗ A[(·,j),(·,l)] g_cj g_bl for
-    ///    1 ≤ b ≤ c (the lower triangle; H_bc = H_cbᵀ);
-    /// 2. vertex 0 from translation invariance, g₀ = −Σ_b g_b:
-    ///    H_0b = −Σ_{c≥1} H_cb and H_00 = −Σ_{b≥1} H_0b.
-    ///
-    /// The result is exactly symmetric when A is.
+    /// structure of B instead of forming it. Column (b, k) of H, b ≥ 1, is
+    /// w = V Σ_l g_b[l] A[:, vec(e_k e_lᵀ)] (a combination of D contiguous
+    /// columns of A) reshaped to the D × D matrix W, then H_cb[:, k] = W g_c
+    /// for every vertex c; vertex 0's columns follow from translation
+    /// invariance, H[:, (0, k)] = −Σ_{b≥1} H[:, (b, k)]. Every step runs
+    /// down contiguous columns. The lower triangle is then mirrored, so the
+    /// result is exactly symmetric.
     #[inline]
     pub fn hessian<const DD: usize, const K: usize>(
         &self,
@@ -147,41 +146,29 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
         assert!(K == D * N);
         let mut h = SMatrix::<f64, K, K>::zeros();
         for b in 1..N {
-            let gb = &self.grads[b];
+            let gb = self.grads[b] * self.measure;
             for k in 0..D {
-                // w = V A[:, vec(e_k g_bᵀ)] = V Σ_l A[:, k + D l] g_b[l]
-                let mut w = SVector::<f64, DD>::zeros();
-                for l in 0..D {
-                    w.axpy(gb[l] * self.measure, &a.column(k + D * l), 1.0);
+                let mut w = a.column(k) * gb[0];
+                for l in 1..D {
+                    w.axpy(gb[l], &a.column(k + D * l), 1.0);
                 }
-                let col = D * b + k;
-                for c in b..N {
-                    let gc = &self.grads[c];
-                    // On the diagonal block, the lower triangle only.
-                    let first = if c == b { k } else { 0 };
-                    for i in first..D {
-                        let mut s = 0.0;
-                        for j in 0..D {
-                            s += w[i + D * j] * gc[j];
-                        }
-                        h[(D * c + i, col)] = s;
-                        h[(col, D * c + i)] = s;
+                let mut column = h.column_mut(D * b + k);
+                for (c, gc) in self.grads.iter().enumerate() {
+                    for i in 0..D {
+                        column[D * c + i] =
+                            (1..D).fold(w[i] * gc[0], |s, j| s + w[i + D * j] * gc[j]);
                     }
                 }
             }
         }
-        for col in D..K {
-            for i in 0..D {
-                let s: f64 = (1..N).map(|c| h[(D * c + i, col)]).sum();
-                h[(i, col)] = -s;
-                h[(col, i)] = -s;
+        for k in 0..D {
+            for r in 0..K {
+                h[(r, k)] = -(1..N).fold(0.0, |s, b| s + h[(r, D * b + k)]);
             }
         }
-        for k in 0..D {
-            for i in k..D {
-                let s: f64 = (1..N).map(|b| h[(i, D * b + k)]).sum();
-                h[(i, k)] = -s;
-                h[(k, i)] = -s;
+        for c in 0..K {
+            for r in c + 1..K {
+                h[(c, r)] = h[(r, c)];
             }
         }
         h

@@ -117,6 +117,17 @@ fn normal_value(x: f64) -> bool {
     x.is_finite() && x.abs() >= f64::MIN_POSITIVE
 }
 
+/// `true` when every value is finite. Branch-free over the slice (an OR of
+/// exponent tests), so that checking a 9 × 9 tangent costs a few vector
+/// instructions instead of 81 compare-and-branch steps.
+#[inline]
+pub fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    values.iter().fold(0u64, |any, v| {
+        any | u64::from(v.to_bits() & EXPONENT == EXPONENT)
+    }) == 0
+}
+
 /// `true` when every entry's real part is finite.
 #[inline]
 pub fn finite_entries<T: Real, const R: usize, const C: usize>(a: &SMatrix<T, R, C>) -> bool {
@@ -300,7 +311,7 @@ pub fn overflow_to_inadmissible(
     derivatives: &mut [&mut [f64]],
     inputs_finite: impl FnOnce() -> bool,
 ) -> f64 {
-    let finite = psi.is_finite() && derivatives.iter().all(|d| d.iter().all(|v| v.is_finite()));
+    let finite = psi.is_finite() && derivatives.iter().all(|d| all_finite(d));
     if finite || !inputs_finite() {
         return psi;
     }

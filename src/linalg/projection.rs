@@ -473,8 +473,27 @@ pub fn project_isotropic_tangent(
     stretch: impl Fn(&Vector3<f64>) -> StretchHessian,
     tangent: impl FnOnce() -> SMatrix<f64, 9, 9>,
 ) -> SMatrix<f64, 9, 9> {
+    let mut a = tangent();
+    if !project_isotropic_in_place(f, a.as_mut_slice(), projection, signed, stretch) {
+        return project_symmetric(&a, projection);
+    }
+    a
+}
+
+/// [`project_isotropic_tangent`] on the column-major 9 × 9 tangent `a`,
+/// in place (no copy of the 648-byte block on the path that returns it
+/// unchanged). `false` (and `a` untouched) when the SVD fails.
+#[inline]
+fn project_isotropic_in_place(
+    f: &Matrix3<f64>,
+    a: &mut [f64],
+    projection: Projection,
+    signed: bool,
+    stretch: impl Fn(&Vector3<f64>) -> StretchHessian,
+) -> bool {
+    debug_assert_eq!(a.len(), 81);
     if projection == Projection::None {
-        return tangent();
+        return true;
     }
     let floor = projection.floor();
     {
@@ -488,14 +507,13 @@ pub fn project_isotropic_tangent(
             && pairs.clone().all(|&l| l >= floor)
             && all_eigenvalues_above3(&h.scaling, floor)
         {
-            return tangent();
+            return true;
         }
     }
     let Some(svd) = svd3(f, signed) else {
-        return project_symmetric(&tangent(), projection);
+        return false;
     };
     let h = stretch(&svd.sigma);
-    let mut a = tangent();
     let (u, v) = (&svd.u, &svd.v);
     let mut correct = |lambda: f64, q: &Matrix3<f64>| {
         if lambda >= floor {
@@ -507,7 +525,7 @@ pub fn project_isotropic_tangent(
         for c in 0..9 {
             let s = w * qs[c];
             for r in 0..9 {
-                a[(r, c)] += s * qs[r];
+                a[9 * c + r] += s * qs[r];
             }
         }
     };
@@ -534,7 +552,7 @@ pub fn project_isotropic_tangent(
             correct(h.rotation[p], &anti);
         }
     }
-    a
+    true
 }
 
 /// The tangent `tangent` = ∂P/∂F of an isotropic material in dimension
@@ -549,12 +567,16 @@ pub fn project_isotropic<const D: usize, const DD: usize>(
     signed: bool,
     stretch: impl Fn(&Vector3<f64>) -> StretchHessian,
 ) -> SMatrix<f64, DD, DD> {
+    if projection == Projection::None {
+        return *tangent;
+    }
     if D != 3 {
         return project_symmetric(tangent, projection);
     }
     let f3 = Matrix3::from_column_slice(f.as_slice());
-    let a = project_isotropic_tangent(&f3, projection, signed, stretch, || {
-        SMatrix::<f64, 9, 9>::from_column_slice(tangent.as_slice())
-    });
-    SMatrix::from_column_slice(a.as_slice())
+    let mut a = *tangent;
+    if !project_isotropic_in_place(&f3, a.as_mut_slice(), projection, signed, stretch) {
+        return project_symmetric(tangent, projection);
+    }
+    a
 }

@@ -47,11 +47,15 @@ fn newton_converges_quadratically_near_the_solution() {
     // Asymptotic range: pairs (k, k+1) where a full Newton step was taken
     // from iterate k with λ_k² < 10 (λ is computed from g and d, accurate
     // far below the round-off of e).
-    // The last iteration is the one that stalled: its direction is
-    // round-off noise, not part of the asymptotic range.
-    let it = &newton.iterations[..newton.iterations.len() - 1];
+    // The stalled tail is not part of it: the last iterate's gradient norm
+    // is the round-off floor, and an iterate within 10× of it is noise
+    // (how many such iterates there are, one or two, depends on the last
+    // bits of the arithmetic).
+    let it = &newton.iterations;
+    let floor = it[it.len() - 1].gradient_norm;
     let pairs: Vec<usize> = (0..it.len() - 1)
         .filter(|&k| it[k].alpha == 1.0 && it[k].decrement < 10.0)
+        .filter(|&k| it[k + 1].gradient_norm > 10.0 * floor)
         .collect();
     assert!(pairs.len() >= 3, "too few iterations in range: {newton}");
     // The Newton decrement λ = (gᵀH⁻¹g)^½ (the gradient norm in the
