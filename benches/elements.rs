@@ -43,6 +43,9 @@ fn modest_group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, Wall
 #[path = "../tests/common/invariant_models.rs"]
 mod invariant_models;
 use invariant_models::NeoHookeanInv as NeoHookeanInvariants;
+#[path = "../tests/common/fiber_psi.rs"]
+mod fiber_psi;
+use fiber_psi::FiberPsi;
 
 fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.4).expect("valid parameters")
@@ -84,38 +87,6 @@ impl IsotropicDensity for Gent {
         }
         let dj = inv.j - 1.0;
         -(-x).ln_1p() * (0.5 * self.mu * self.jm) + dj * dj * (0.5 * self.kappa)
-    }
-}
-
-/// A fiber-reinforced Neo-Hookean written as ψ(F) only: the seed's
-/// Neo-Hookean plus a Holzapfel-type term k₁/(2k₂)(exp(k₂(I₄ − 1)²) − 1)
-/// in I₄ = a·Ca for I₄ > 1 (fibers carry no compression).
-struct FiberPsi {
-    lame: Lame,
-    a: Vector3<f64>,
-    k1: f64,
-    k2: f64,
-}
-
-impl EnergyDensity for FiberPsi {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        let j = det(f);
-        if j <= 0.0 {
-            return T::from(f64::INFINITY);
-        }
-        let Lame { mu, lambda, .. } = self.lame;
-        let ln_j = j.ln();
-        let nh =
-            (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
-        // F a, then I₄ = |F a|².
-        let fa: [T; D] =
-            std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
-        let i4 = fa.iter().fold(T::zero(), |s, v| s + *v * *v);
-        if i4 <= 1.0 {
-            return nh;
-        }
-        let e = i4 - 1.0;
-        nh + ((e * e * self.k2).exp() - 1.0) * (0.5 * self.k1 / self.k2)
     }
 }
 

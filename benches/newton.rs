@@ -11,7 +11,10 @@
 //! settings) per linear solver and thread count; the time is per step, and
 //! the Newton and linear iterations of each step are printed.
 //! `ERGON_STEP_SIZES` (default 20), `ERGON_STEP_SOLVERS` (default
-//! `cholesky,pcg,auto`), `ERGON_STEP_THREADS` (default `1,2`); an empty
+//! `cholesky,pcg,auto`), `ERGON_STEP_THREADS` (default `1,2`),
+//! `ERGON_STEP_MATERIALS` (default `neo_hookean`; `psi_fiber` is issue 10's
+//! whole-step case: a fiber-reinforced Neo-Hookean written as ψ(F) only,
+//! see [`cube_of`]); an empty
 //! `ERGON_BENCH_SIZES=` skips the first group.
 //!
 //! Group `vbd`: one 1/60 s frame from rest of the same cube with Vertex
@@ -39,6 +42,10 @@ use ergon::newton::{Newton, NewtonSettings};
 use ergon::prelude::*;
 use ergon::System;
 use std::time::{Duration, Instant};
+
+#[path = "../tests/common/fiber_psi.rs"]
+mod fiber_psi;
+use fiber_psi::FiberPsi;
 
 fn problem(n: usize) -> System {
     let mut sys = System::new();
@@ -151,12 +158,31 @@ fn bench(c: &mut Criterion) {
 
 /// The issue-11 benchmark cube (see the module docs), at rest.
 fn cube(n: usize) -> System {
+    cube_of(n, "neo_hookean")
+}
+
+/// The cube with the material `material`: `neo_hookean` (the built-in,
+/// hand-coded) or `psi_fiber` (the same Neo-Hookean plus a fiber term along
+/// the cantilever's axis x, k₁ = μ, k₂ = 5, written as ψ(F) only: every
+/// derivative from AD; `tests/common/fiber_psi.rs`).
+fn cube_of(n: usize, material: &str) -> System {
     let mesh = tet_box([n; 3], Vector3::new(1.0, 1.0, 1.0));
     let mut sys = System::new();
     let lame = Lame::from_young_poisson(5e5, 0.4).unwrap();
-    let body = sys
-        .add_tet_mesh("cube", &mesh, NeoHookean::new(lame), 1000.0)
-        .unwrap();
+    let body = match material {
+        "neo_hookean" => sys.add_tet_mesh("cube", &mesh, NeoHookean::new(lame), 1000.0),
+        "psi_fiber" => {
+            let fiber = FiberPsi {
+                lame,
+                a: Vector3::x(),
+                k1: lame.mu,
+                k2: 5.0,
+            };
+            sys.add_tet_mesh("cube", &mesh, fiber, 1000.0)
+        }
+        other => panic!("unknown material {other}"),
+    }
+    .unwrap();
     for v in body {
         if sys.position(v).x == 0.0 {
             sys.fix_vertex(v).unwrap();
@@ -193,9 +219,13 @@ fn bench_step(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(5));
     let h = 1.0 / 60.0;
-    for n in list("ERGON_STEP_SIZES", "20") {
+    for (n, material) in list("ERGON_STEP_SIZES", "20").iter().flat_map(|n| {
+        list("ERGON_STEP_MATERIALS", "neo_hookean")
+            .into_iter()
+            .map(move |m| (n.clone(), m))
+    }) {
         let n: usize = n.parse().unwrap();
-        let rest = cube(n);
+        let rest = cube_of(n, &material);
         for name in list("ERGON_STEP_SOLVERS", "cholesky,pcg,auto") {
             for threads in list("ERGON_STEP_THREADS", "1,2") {
                 let threads: usize = threads.parse().unwrap();
@@ -207,7 +237,7 @@ fn bench_step(c: &mut Criterion) {
                     NewtonSettings::default(),
                     solver(&name),
                 ));
-                let mut sys = cube(n);
+                let mut sys = cube_of(n, &material);
                 // One untimed pair of steps: analysis, workspaces, and the
                 // iteration counts of the timed steps (deterministic).
                 pool.install(|| {
@@ -216,7 +246,7 @@ fn bench_step(c: &mut Criterion) {
                         let r = euler.step(&mut sys, h).unwrap();
                         let newton = r.newton.as_ref().unwrap();
                         eprintln!(
-                            "{} tets, {name}, {threads} thr, step {}: {:.3?}, {} Newton its, {} linear its, converged {}",
+                            "{} tets, {material}, {name}, {threads} thr, step {}: {:.3?}, {} Newton its, {} linear its, converged {}",
                             6 * n * n * n,
                             k + 1,
                             t.elapsed(),
@@ -226,8 +256,10 @@ fn bench_step(c: &mut Criterion) {
                         );
                     }
                 });
-                let id =
-                    BenchmarkId::new(name.clone(), format!("{}tets/{threads}thr", 6 * n * n * n));
+                let id = BenchmarkId::new(
+                    format!("{material}/{name}"),
+                    format!("{}tets/{threads}thr", 6 * n * n * n),
+                );
                 group.bench_function(id, |b| {
                     b.iter_custom(|iters| {
                         let mut total = Duration::ZERO;

@@ -1,0 +1,44 @@
+//! A fiber-reinforced Neo-Hookean written as a new user writes it: ψ(F)
+//! only, every derivative from AD. Shared by the `elements` bench (per
+//! Tet4) and the `newton` bench (the whole implicit step, issue 10's
+//! whole-step target), mounted with `#[path]`.
+#![allow(dead_code)]
+
+use ergon::prelude::*;
+
+/// The lecture's Neo-Hookean plus a Holzapfel-type fiber term
+/// k₁/(2k₂)(exp(k₂(I₄ − 1)²) − 1) in I₄ = a·Ca for I₄ > 1 (fibers carry no
+/// compression), written as ψ(F) only.
+#[derive(Debug, Clone, Copy)]
+pub struct FiberPsi {
+    /// Lamé parameters of the Neo-Hookean matrix.
+    pub lame: Lame,
+    /// Unit fiber direction in the rest configuration.
+    pub a: Vector3<f64>,
+    /// Fiber stiffness k₁ (Pa).
+    pub k1: f64,
+    /// Fiber exponent k₂ (dimensionless).
+    pub k2: f64,
+}
+
+impl EnergyDensity for FiberPsi {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let j = det(f);
+        if j <= 0.0 {
+            return T::from(f64::INFINITY);
+        }
+        let Lame { mu, lambda, .. } = self.lame;
+        let ln_j = j.ln();
+        let nh =
+            (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
+        // F a, then I₄ = |F a|².
+        let fa: [T; D] =
+            std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
+        let i4 = fa.iter().fold(T::zero(), |s, v| s + *v * *v);
+        if i4 <= 1.0 {
+            return nh;
+        }
+        let e = i4 - 1.0;
+        nh + ((e * e * self.k2).exp() - 1.0) * (0.5 * self.k1 / self.k2)
+    }
+}
