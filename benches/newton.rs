@@ -12,6 +12,7 @@
 //! the Newton and linear iterations of each step are printed.
 //! `ERGON_STEP_SIZES` (default 20), `ERGON_STEP_SOLVERS` (default
 //! `cholesky,pcg,auto`), `ERGON_STEP_THREADS` (default `1,2`),
+//! `ERGON_STEP_PROJECTION` (`abs`, Newton's default; `none`; `clamp`),
 //! `ERGON_STEP_MATERIALS` (default `neo_hookean`; `psi_fiber` is issue 10's
 //! whole-step case: a fiber-reinforced Neo-Hookean written as ψ(F) only,
 //! see [`cube_of`]); an empty
@@ -211,6 +212,21 @@ fn solver(name: &str) -> Box<dyn LinearSolver> {
     }
 }
 
+/// Newton's default settings, with the element projection from
+/// `ERGON_STEP_PROJECTION` (`abs`, the default; `none`; `clamp`).
+fn step_settings() -> NewtonSettings {
+    let projection = match std::env::var("ERGON_STEP_PROJECTION").as_deref() {
+        Err(_) | Ok("abs") => Projection::Abs,
+        Ok("none") => Projection::None,
+        Ok("clamp") => Projection::Clamp(0.0),
+        Ok(other) => panic!("unknown projection {other}"),
+    };
+    NewtonSettings {
+        projection,
+        ..NewtonSettings::default()
+    }
+}
+
 fn bench_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("implicit_step");
     group
@@ -233,10 +249,8 @@ fn bench_step(c: &mut Criterion) {
                     .num_threads(threads)
                     .build()
                     .unwrap();
-                let mut euler = ImplicitEuler::new(Newton::with_solver(
-                    NewtonSettings::default(),
-                    solver(&name),
-                ));
+                let mut euler =
+                    ImplicitEuler::new(Newton::with_solver(step_settings(), solver(&name)));
                 let mut sys = cube_of(n, &material);
                 // One untimed pair of steps: analysis, workspaces, and the
                 // iteration counts of the timed steps (deterministic).

@@ -201,7 +201,7 @@ pub mod sim {
         pub use crate::integrator::{Dynamics, Integrator};
         pub use crate::linearized_implicit_euler::LinearizedImplicitEuler;
         pub use crate::mesh::{tet_box, TetMesh};
-        pub use crate::newton::{Newton, NewtonSettings};
+        pub use crate::newton::{Newton, NewtonSettings, ProjectionPolicy};
         pub use crate::prelude::*;
         pub use crate::quasi_static::QuasiStatic;
         pub use crate::report::StepReport;

@@ -52,6 +52,9 @@ pub struct LinearSolveInfo {
     pub tolerance: f64,
     /// `false` when CG hit its iteration limit or negative curvature.
     pub converged: bool,
+    /// `true` when CG met a direction of non-positive curvature (pᵀAp ≤ 0):
+    /// A is not positive definite, and x is the truncated iterate.
+    pub negative_curvature: bool,
     /// Wall time of the solve (factorization included).
     pub time: Duration,
 }
@@ -310,6 +313,7 @@ impl LinearSolver for Cholesky {
             residual: 0.0,
             tolerance: 0.0,
             converged: true,
+            negative_curvature: false,
             time: start.elapsed(),
         })
     }
@@ -893,6 +897,7 @@ impl LinearSolver for Pcg {
                     x.copy_from_slice(&self.z);
                 }
                 info.converged = false;
+                info.negative_curvature = true;
                 break;
             }
             let alpha = rz / pq;

@@ -2,7 +2,11 @@
 //!
 //! Minimizes an [`Objective`] e(z) over z ∈ ℝᵐ. Each iteration
 //!
-//! 1. assembles g = ∇e(z) and the (element-wise PSD-projected) Hessian H;
+//! 1. assembles g = ∇e(z) and the Hessian H: under the default
+//!    [`ProjectionPolicy::WhenIndefinite`] the exact Hessian first, and
+//!    the element-wise PSD-projected one ([`NewtonSettings::projection`])
+//!    only if the exact one is not positive definite (see below); under
+//!    [`ProjectionPolicy::Always`] the projected one;
 //! 2. solves H d = −g with a [`LinearSolver`] (if the result is not a
 //!    descent direction, gᵀd ≥ 0, it falls back to d = −g);
 //! 3. stops if the criterion holds for d: [`Convergence::StepNorm`]
@@ -29,6 +33,21 @@
 //! [`NewtonReport::residual`], never with `Converged` for a tolerance it did
 //! not reach.
 //!
+//! Projection on demand: an incremental potential's Hessian M/h² + K is
+//! usually positive definite although many element tangents are not (near
+//! rest, the rotation modes of a tangent carry a small curvature of either
+//! sign), and projecting every element costs an eigen-analysis per element
+//! and changes the Newton direction. So by default each iteration solves
+//! with the exact Hessian, and falls back to the projected one when that
+//! solve shows the exact Hessian is not positive definite: negative
+//! curvature in CG, a diagonal shift or a failure in Cholesky, or a
+//! non-descent direction. The iteration then re-assembles with the
+//! projection and solves again, and the remaining iterations of that solve
+//! project from the start (the report flags `projected` per iteration).
+//! The minimizer is the same either way; only the path to it differs. See
+//! Longva, Löschner, Fernández-Fernández, Bender, "Pitfalls of Projection:
+//! A Study of Newton-type Solvers for Incremental Potentials" (2023).
+//!
 //! Failures are reported, not raised: the iteration limit, a failed line
 //! search or a failed linear solve end with `converged = false` and z at the
 //! last accepted iterate. Only an inadmissible starting point (e = ±∞ or
@@ -36,7 +55,7 @@
 
 use crate::error::{Error, Result};
 use crate::line_search::{LineSearch, LineSearchResult};
-use crate::linear_solver::{Auto, LinearSolver};
+use crate::linear_solver::{Auto, LinearSolveInfo, LinearSolver};
 use crate::projection::Projection;
 use crate::report::{NewtonIteration, NewtonReport, Termination};
 use faer::sparse::SparseColMatRef;
@@ -130,11 +149,44 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Element Hessian projection (default [`Projection::Abs`]).
     pub projection: Projection,
+    /// When the projection is applied (default
+    /// [`ProjectionPolicy::WhenIndefinite`]).
+    pub projection_policy: ProjectionPolicy,
     /// Line search settings.
     pub line_search: LineSearch,
 }
 
+/// When Newton projects the element Hessians with
+/// [`NewtonSettings::projection`] (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProjectionPolicy {
+    /// In every iteration (projected Newton).
+    Always,
+    /// Only once the exact Hessian has failed: each iteration first solves
+    /// with the exact Hessian; if that solve meets negative curvature (CG),
+    /// needs a diagonal shift or fails (Cholesky), or gives no descent
+    /// direction, the iteration re-assembles with the projection and solves
+    /// again, and the rest of the solve projects from the start.
+    ///
+    /// Cholesky certifies positive definiteness; CG only detects the
+    /// negative curvature its Krylov space meets, and may stop (at a loose
+    /// Eisenstat–Walker tolerance) before meeting a small negative
+    /// eigenvalue. Near a static instability (a column past buckling, where
+    /// the unbuckled state is a saddle) use [`ProjectionPolicy::Always`]:
+    /// the mass term M/h² of a dynamic step keeps such cases rare.
+    #[default]
+    WhenIndefinite,
+}
+
 impl NewtonSettings {
+    /// The projection of a solve's first assembly.
+    fn first_projection(&self) -> Projection {
+        match self.projection_policy {
+            ProjectionPolicy::Always => self.projection,
+            ProjectionPolicy::WhenIndefinite => Projection::None,
+        }
+    }
+
     /// Checks every setting where it enters a solve (the fields are
     /// public): `tolerance` finite and ≥ 0, `max_iterations` ≥ 1, the
     /// projection ([`Projection::validate`]) and the line search
@@ -170,6 +222,7 @@ impl Default for NewtonSettings {
             convergence: Convergence::StepNorm,
             max_iterations: 50,
             projection: Projection::Abs,
+            projection_policy: ProjectionPolicy::default(),
             line_search: LineSearch::default(),
         }
     }
@@ -243,10 +296,11 @@ impl Newton {
         let mut termination = Termination::MaxIterations;
         let mut residual = f64::NAN;
         let mut linear_solver_error = None;
+        let mut projection = s.first_projection();
         for _ in 0..s.max_iterations {
             let t0 = Instant::now();
-            let h = objective.gradient_hessian(z, &mut self.g, s.projection)?;
-            let assembly_time = t0.elapsed();
+            let h = objective.gradient_hessian(z, &mut self.g, projection)?;
+            let mut assembly_time = t0.elapsed();
             if !self.g.iter().all(|v| v.is_finite()) {
                 let at = located(objective, z);
                 return Err(Error::Inadmissible(format!(
@@ -257,7 +311,21 @@ impl Newton {
             for (r, g) in self.rhs.iter_mut().zip(&self.g) {
                 *r = -g;
             }
-            let linear = match self.solver.solve(h, &self.rhs, &mut self.d) {
+            let mut solved = self.solver.solve(h, &self.rhs, &mut self.d);
+            if projection != s.projection
+                && gradient_norm > 0.0
+                && !self.is_positive_definite_solve(&solved)
+            {
+                // The exact Hessian is not positive definite here: project,
+                // in this iteration and the rest of the solve.
+                projection = s.projection;
+                let t1 = Instant::now();
+                let h = objective.gradient_hessian(z, &mut self.g, projection)?;
+                assembly_time += t1.elapsed();
+                solved = self.solver.solve(h, &self.rhs, &mut self.d);
+            }
+            let projected = projection != Projection::None;
+            let linear = match solved {
                 Ok(info) => info,
                 Err(e) => {
                     termination = Termination::LinearSolverFailed;
@@ -265,6 +333,7 @@ impl Newton {
                     iterations.push(NewtonIteration {
                         step_norm: f64::NAN,
                         decrement: f64::NAN,
+                        projected,
                         ..NewtonIteration::at(energy, gradient_norm, assembly_time)
                     });
                     break;
@@ -306,6 +375,7 @@ impl Newton {
                 decrement,
                 backtracks: result.backtracks,
                 steepest_descent,
+                projected,
                 linear,
                 ..NewtonIteration::at(energy, gradient_norm, assembly_time)
             };
@@ -388,6 +458,17 @@ impl Newton {
     /// Makes `d` (the linear solve's answer to H d = −g) a descent
     /// direction: if gᵀd is not negative it becomes −g (steepest descent).
     /// Returns gᵀd and whether it fell back.
+    /// `true` when a solve with the exact Hessian shows nothing against its
+    /// positive definiteness: it succeeded without a diagonal shift, CG met
+    /// no negative curvature, and d = H⁻¹(−g) is a descent direction.
+    fn is_positive_definite_solve(&self, solved: &Result<LinearSolveInfo>) -> bool {
+        let Ok(info) = solved else {
+            return false;
+        };
+        let slope: f64 = self.g.iter().zip(&self.d).map(|(g, d)| g * d).sum();
+        info.shift == 0.0 && !info.negative_curvature && slope < 0.0
+    }
+
     fn descent_direction(&mut self, gradient_norm: f64) -> (f64, bool) {
         let slope: f64 = self.g.iter().zip(&self.d).map(|(g, d)| g * d).sum();
         if (slope.is_nan() || slope >= 0.0) && gradient_norm > 0.0 {
@@ -457,6 +538,7 @@ impl Newton {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linear_solver::{Cholesky, Pcg};
     use faer::sparse::{SparseColMat, Triplet};
 
     /// e(z) = Σ (z_i − c_i)⁴/4 + (z_i − c_i)²/2 with a step hook that caps
@@ -613,5 +695,134 @@ mod tests {
         assert!(!report.converged);
         assert_eq!(report.termination, Termination::LineSearchFailed);
         assert_eq!(z, vec![0.0]);
+    }
+
+    /// A double well per coordinate, e(z) = Σ wᵢ, wᵢ = rᵢ⁴/4 − rᵢ²/2 with
+    /// rᵢ = zᵢ − cᵢ: minima at rᵢ = ±1, and the Hessian diag(3rᵢ² − 1) is
+    /// indefinite for |rᵢ| < 1/√3. Each coordinate is one "element": the
+    /// projection acts on its entry. Records the projection of every
+    /// assembly.
+    struct DoubleWell {
+        c: Vec<f64>,
+        hessian: SparseColMat<usize, f64>,
+        requested: Vec<Projection>,
+    }
+
+    impl DoubleWell {
+        fn new(c: Vec<f64>) -> Self {
+            let n = c.len();
+            let t: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
+            Self {
+                c,
+                hessian: SparseColMat::try_new_from_triplets(n, n, &t).unwrap(),
+                requested: Vec::new(),
+            }
+        }
+    }
+
+    impl Objective for DoubleWell {
+        fn dimension(&self) -> usize {
+            self.c.len()
+        }
+        fn value(&mut self, z: &[f64]) -> f64 {
+            z.iter()
+                .zip(&self.c)
+                .map(|(z, c)| {
+                    let r = z - c;
+                    0.25 * r.powi(4) - 0.5 * r * r
+                })
+                .sum()
+        }
+        fn gradient(&mut self, z: &[f64], g: &mut [f64]) {
+            for ((g, z), c) in g.iter_mut().zip(z).zip(&self.c) {
+                let r = z - c;
+                *g = r * r * r - r;
+            }
+        }
+        fn gradient_hessian(
+            &mut self,
+            z: &[f64],
+            g: &mut [f64],
+            projection: Projection,
+        ) -> Result<SparseColMatRef<'_, usize, f64>> {
+            self.requested.push(projection);
+            self.gradient(z, g);
+            for ((h, z), c) in self.hessian.val_mut().iter_mut().zip(z).zip(&self.c) {
+                *h = projection.apply(3.0 * (z - c) * (z - c) - 1.0);
+            }
+            Ok(self.hessian.as_ref())
+        }
+    }
+
+    fn minimize_well(
+        start: &[f64],
+        policy: ProjectionPolicy,
+        solver: Box<dyn LinearSolver>,
+    ) -> (NewtonReport, Vec<f64>, Vec<Projection>) {
+        let mut objective = DoubleWell::new(vec![0.5; start.len()]);
+        let mut newton = Newton::with_solver(
+            NewtonSettings {
+                tolerance: 1e-12,
+                projection_policy: policy,
+                ..Default::default()
+            },
+            solver,
+        );
+        let mut z = start.to_vec();
+        let report = newton.minimize(&mut objective, &mut z).unwrap();
+        (report, z, objective.requested)
+    }
+
+    #[test]
+    fn a_positive_definite_exact_hessian_is_never_projected() {
+        // Every |rᵢ| > 1/√3 on the way to rᵢ = 1: the exact Hessian stays
+        // positive definite, so no iteration projects.
+        let start = [2.5, 3.0, 1.9];
+        for solver in [
+            Box::new(Cholesky::new()) as Box<dyn LinearSolver>,
+            Box::new(Pcg::new(1e-14, 100)),
+        ] {
+            let (report, z, requested) =
+                minimize_well(&start, ProjectionPolicy::WhenIndefinite, solver);
+            assert!(report.converged, "{report}");
+            assert!(requested.iter().all(|&p| p == Projection::None));
+            assert!(report.iterations.iter().all(|it| !it.projected));
+            for z in &z {
+                assert!((z - 1.5).abs() < 1e-10, "{z}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_indefinite_exact_hessian_falls_back_to_the_projection() {
+        // r₁ = 0.5 starts in the concave part of its well (h = −0.25), and
+        // it dominates: gᵀH⁻¹g < 0, so CG meets the negative curvature at
+        // once and Cholesky needs a shift. The first iteration re-assembles
+        // with Abs, the rest of the solve projects, and it ends in a
+        // minimum (|rᵢ| = 1), where projected Newton ends too.
+        let start = [1.6, 1.0, 1.55];
+        let solvers = || {
+            [
+                Box::new(Cholesky::new()) as Box<dyn LinearSolver>,
+                Box::new(Pcg::new(1e-14, 100)),
+            ]
+        };
+        for (solver, reference) in solvers().into_iter().zip(solvers()) {
+            let (report, z, requested) =
+                minimize_well(&start, ProjectionPolicy::WhenIndefinite, solver);
+            assert!(report.converged, "{report}");
+            assert_eq!(requested[0], Projection::None);
+            assert!(requested[1..].iter().all(|&p| p == Projection::Abs));
+            assert!(report.iterations.iter().all(|it| it.projected), "{report}");
+            let (always, z_always, requested) =
+                minimize_well(&start, ProjectionPolicy::Always, reference);
+            assert!(always.converged, "{always}");
+            assert!(requested.iter().all(|&p| p == Projection::Abs));
+            for (z, za) in z.iter().zip(&z_always) {
+                let r: f64 = z - 0.5;
+                assert!((r.abs() - 1.0).abs() < 1e-10, "{z}");
+                assert!((z - za).abs() < 1e-10, "{z} vs {za}");
+            }
+        }
     }
 }

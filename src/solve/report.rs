@@ -44,9 +44,15 @@ pub struct NewtonIteration {
     /// step was taken because it reduced ‖∇e‖ (see [`crate::newton`]); the
     /// energy may then change by rounding noise only.
     pub residual_step: bool,
-    /// The linear solve.
+    /// `true` when this iteration's Hessian was assembled with the
+    /// settings' element projection; `false` when it was the exact Hessian
+    /// (see [`crate::newton::ProjectionPolicy`]).
+    pub projected: bool,
+    /// The linear solve (the second one, with the projected Hessian, when
+    /// the exact Hessian's solve failed).
     pub linear: LinearSolveInfo,
-    /// Wall time of gradient + Hessian assembly.
+    /// Wall time of gradient + Hessian assembly (both assemblies when the
+    /// exact Hessian was tried first and then projected).
     pub assembly_time: Duration,
 }
 
@@ -64,6 +70,7 @@ impl NewtonIteration {
             backtracks: 0,
             steepest_descent: false,
             residual_step: false,
+            projected: false,
             linear: LinearSolveInfo::default(),
             assembly_time,
         }
@@ -143,7 +150,7 @@ impl fmt::Display for NewtonReport {
         for (k, it) in self.iterations.iter().enumerate() {
             writeln!(
                 f,
-                "  {k:3}: e {:.9e}  |g| {:.3e}  |d|inf {:.3e}  dec {:.3e}  alpha {:.3}  bt {}{}  lin {}it shift {:.1e}",
+                "  {k:3}: e {:.9e}  |g| {:.3e}  |d|inf {:.3e}  dec {:.3e}  alpha {:.3}  bt {}{}  lin {}it shift {:.1e}{}",
                 it.energy,
                 it.gradient_norm,
                 it.step_norm,
@@ -156,7 +163,8 @@ impl fmt::Display for NewtonReport {
                     _ => "",
                 },
                 it.linear.iterations,
-                it.linear.shift
+                it.linear.shift,
+                if it.projected { "  projected" } else { "" }
             )?;
         }
         Ok(())

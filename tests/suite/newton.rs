@@ -8,7 +8,7 @@ use ergon::implicit_euler::{Dynamics, ImplicitEuler};
 use ergon::integrator::Integrator;
 use ergon::linear_solver::{Cholesky, LinearSolver, Pcg, Preconditioner};
 use ergon::mesh::tet_box;
-use ergon::newton::{Convergence, Newton, NewtonSettings};
+use ergon::newton::{Convergence, Newton, NewtonSettings, ProjectionPolicy};
 use ergon::prelude::*;
 use ergon::report::Termination;
 use ergon::{Projection, System};
@@ -488,4 +488,56 @@ fn block_jacobi_pcg_reaches_its_tolerance_on_a_stiff_soft_mesh() {
     }
     // The 3×3 blocks pay: fewer iterations than point Jacobi.
     assert!(iterations[0] < iterations[1], "{iterations:?}");
+}
+
+#[test]
+fn projection_on_demand_reaches_the_projected_newton_solution() {
+    // One implicit step of a deformed Neo-Hookean block, released: the
+    // default policy (exact Hessian while positive definite) and projected
+    // Newton minimize the same incremental potential, so they end at the
+    // same positions (to the tolerance), with either linear solver; the
+    // default takes no more iterations here.
+    let solvers = || {
+        [
+            Box::new(Cholesky::new()) as Box<dyn LinearSolver>,
+            Box::new(Pcg::new(1e-12, 10_000)),
+        ]
+    };
+    for (a, b) in solvers().into_iter().zip(solvers()) {
+        let mut end = Vec::new();
+        let mut counts = Vec::new();
+        for (policy, solver) in [
+            (ProjectionPolicy::WhenIndefinite, a),
+            (ProjectionPolicy::Always, b),
+        ] {
+            let mut sys = block(1e5);
+            for v in 0..sys.num_vertices() {
+                let p = deform(&sys.position(v), 1.3);
+                sys.positions_mut()[3 * v..3 * v + 3].copy_from_slice(p.as_slice());
+            }
+            sys.fix_vertex(0).unwrap();
+            let settings = NewtonSettings {
+                tolerance: 1e-10,
+                projection_policy: policy,
+                max_iterations: 100,
+                ..Default::default()
+            };
+            let mut euler = ImplicitEuler::new(Newton::with_solver(settings, solver));
+            let report = euler.step(&mut sys, 1.0 / 60.0).unwrap();
+            let newton = report.newton.unwrap();
+            assert!(newton.converged, "{policy:?}: {newton}");
+            if policy == ProjectionPolicy::Always {
+                assert!(newton.iterations.iter().all(|it| it.projected));
+            }
+            counts.push(newton.num_iterations());
+            end.push(sys.positions().to_vec());
+        }
+        let diff = end[0]
+            .iter()
+            .zip(&end[1])
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        // StepNorm 1e-10 on velocities: positions agree to ~h · 1e-10.
+        assert!(diff < 1e-9, "positions differ by {diff:e}");
+        assert!(counts[0] <= counts[1], "iterations {counts:?}");
+    }
 }
