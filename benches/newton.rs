@@ -13,6 +13,7 @@
 //! `ERGON_STEP_SIZES` (default 20), `ERGON_STEP_SOLVERS` (default
 //! `cholesky,pcg,auto`), `ERGON_STEP_THREADS` (default `1,2`),
 //! `ERGON_STEP_PROJECTION` (`abs`, Newton's default; `none`; `clamp`),
+//! `ERGON_STEP_POLICY` (`when_indefinite`, Newton's default; `always`),
 //! `ERGON_STEP_MATERIALS` (default `neo_hookean`; `psi_fiber` is issue 10's
 //! whole-step case: a fiber-reinforced Neo-Hookean written as ψ(F) only,
 //! see [`cube_of`]); an empty
@@ -39,7 +40,7 @@ use ergon::integrate::vbd::{InitialGuess, Vbd, VbdSettings};
 use ergon::integrator::Integrator;
 use ergon::linear_solver::{Auto, Cholesky, LinearSolver, Pcg};
 use ergon::mesh::tet_box;
-use ergon::newton::{Newton, NewtonSettings};
+use ergon::newton::{Newton, NewtonSettings, ProjectionPolicy};
 use ergon::prelude::*;
 use ergon::System;
 use std::time::{Duration, Instant};
@@ -213,7 +214,9 @@ fn solver(name: &str) -> Box<dyn LinearSolver> {
 }
 
 /// Newton's default settings, with the element projection from
-/// `ERGON_STEP_PROJECTION` (`abs`, the default; `none`; `clamp`).
+/// `ERGON_STEP_PROJECTION` (`abs`, the default; `none`; `clamp`) and the
+/// policy from `ERGON_STEP_POLICY` (`when_indefinite`, the default;
+/// `always`: projected Newton).
 fn step_settings() -> NewtonSettings {
     let projection = match std::env::var("ERGON_STEP_PROJECTION").as_deref() {
         Err(_) | Ok("abs") => Projection::Abs,
@@ -221,8 +224,14 @@ fn step_settings() -> NewtonSettings {
         Ok("clamp") => Projection::Clamp(0.0),
         Ok(other) => panic!("unknown projection {other}"),
     };
+    let projection_policy = match std::env::var("ERGON_STEP_POLICY").as_deref() {
+        Err(_) | Ok("when_indefinite") => ProjectionPolicy::WhenIndefinite,
+        Ok("always") => ProjectionPolicy::Always,
+        Ok(other) => panic!("unknown projection policy {other}"),
+    };
     NewtonSettings {
         projection,
+        projection_policy,
         ..NewtonSettings::default()
     }
 }
