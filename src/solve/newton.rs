@@ -541,11 +541,24 @@ mod tests {
     use crate::linear_solver::{Cholesky, Pcg};
     use faer::sparse::{SparseColMat, Triplet};
 
-    /// e(z) = Σ (z_i − c_i)⁴/4 + (z_i − c_i)²/2 with a step hook that caps
+    /// The n × n identity, as the diagonal pattern the test objectives
+    /// refill.
+    fn diagonal(n: usize) -> SparseColMat<usize, f64> {
+        let t: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    /// e(z) = Σ rᵢ⁴/4 + q rᵢ²/2, rᵢ = zᵢ − cᵢ, with a step hook that caps
     /// α at `cap` and a validity rule ‖z_new − z_old‖∞ ≤ `radius`; records
-    /// every point the objective is evaluated at, relative to the iterate.
+    /// every point the objective is evaluated at, relative to the iterate,
+    /// and the projection of every assembly. q = 1 is convex; q = −1 is a
+    /// double well per coordinate (minima at rᵢ = ±1, Hessian 3rᵢ² − 1
+    /// indefinite for |rᵢ| < 1/√3), each coordinate one "element" whose
+    /// entry the projection acts on.
     struct Capped {
         c: Vec<f64>,
+        quadratic: f64,
+        requested: Vec<Projection>,
         cap: f64,
         radius: f64,
         hessian: SparseColMat<usize, f64>,
@@ -562,13 +575,13 @@ mod tests {
 
     impl Capped {
         fn new(c: Vec<f64>, cap: f64, radius: f64) -> Self {
-            let n = c.len();
-            let t: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
             Self {
+                hessian: diagonal(c.len()),
                 c,
+                quadratic: 1.0,
+                requested: Vec::new(),
                 cap,
                 radius,
-                hessian: SparseColMat::try_new_from_triplets(n, n, &t).unwrap(),
                 current: None,
                 worst_fraction: f64::NEG_INFINITY,
                 worst_move: 0.0,
@@ -598,25 +611,27 @@ mod tests {
                 .zip(&self.c)
                 .map(|(z, c)| {
                     let r = z - c;
-                    0.25 * r.powi(4) + 0.5 * r * r
+                    0.25 * r.powi(4) + 0.5 * self.quadratic * r * r
                 })
                 .sum()
         }
         fn gradient(&mut self, z: &[f64], g: &mut [f64]) {
             for ((g, z), c) in g.iter_mut().zip(z).zip(&self.c) {
                 let r = z - c;
-                *g = r * r * r + r;
+                *g = r * r * r + self.quadratic * r;
             }
         }
         fn gradient_hessian(
             &mut self,
             z: &[f64],
             g: &mut [f64],
-            _projection: Projection,
+            projection: Projection,
         ) -> Result<SparseColMatRef<'_, usize, f64>> {
+            self.requested.push(projection);
             self.gradient(z, g);
+            let q = self.quadratic;
             for ((h, z), c) in self.hessian.val_mut().iter_mut().zip(z).zip(&self.c) {
-                *h = 3.0 * (z - c) * (z - c) + 1.0;
+                *h = projection.apply(3.0 * (z - c) * (z - c) + q);
             }
             Ok(self.hessian.as_ref())
         }
@@ -697,69 +712,15 @@ mod tests {
         assert_eq!(z, vec![0.0]);
     }
 
-    /// A double well per coordinate, e(z) = Σ wᵢ, wᵢ = rᵢ⁴/4 − rᵢ²/2 with
-    /// rᵢ = zᵢ − cᵢ: minima at rᵢ = ±1, and the Hessian diag(3rᵢ² − 1) is
-    /// indefinite for |rᵢ| < 1/√3. Each coordinate is one "element": the
-    /// projection acts on its entry. Records the projection of every
-    /// assembly.
-    struct DoubleWell {
-        c: Vec<f64>,
-        hessian: SparseColMat<usize, f64>,
-        requested: Vec<Projection>,
-    }
-
-    impl DoubleWell {
-        fn new(c: Vec<f64>) -> Self {
-            let n = c.len();
-            let t: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
-            Self {
-                c,
-                hessian: SparseColMat::try_new_from_triplets(n, n, &t).unwrap(),
-                requested: Vec::new(),
-            }
-        }
-    }
-
-    impl Objective for DoubleWell {
-        fn dimension(&self) -> usize {
-            self.c.len()
-        }
-        fn value(&mut self, z: &[f64]) -> f64 {
-            z.iter()
-                .zip(&self.c)
-                .map(|(z, c)| {
-                    let r = z - c;
-                    0.25 * r.powi(4) - 0.5 * r * r
-                })
-                .sum()
-        }
-        fn gradient(&mut self, z: &[f64], g: &mut [f64]) {
-            for ((g, z), c) in g.iter_mut().zip(z).zip(&self.c) {
-                let r = z - c;
-                *g = r * r * r - r;
-            }
-        }
-        fn gradient_hessian(
-            &mut self,
-            z: &[f64],
-            g: &mut [f64],
-            projection: Projection,
-        ) -> Result<SparseColMatRef<'_, usize, f64>> {
-            self.requested.push(projection);
-            self.gradient(z, g);
-            for ((h, z), c) in self.hessian.val_mut().iter_mut().zip(z).zip(&self.c) {
-                *h = projection.apply(3.0 * (z - c) * (z - c) - 1.0);
-            }
-            Ok(self.hessian.as_ref())
-        }
-    }
-
     fn minimize_well(
         start: &[f64],
         policy: ProjectionPolicy,
         solver: Box<dyn LinearSolver>,
     ) -> (NewtonReport, Vec<f64>, Vec<Projection>) {
-        let mut objective = DoubleWell::new(vec![0.5; start.len()]);
+        let mut objective = Capped {
+            quadratic: -1.0,
+            ..Capped::new(vec![0.5; start.len()], f64::INFINITY, f64::INFINITY)
+        };
         let mut newton = Newton::with_solver(
             NewtonSettings {
                 tolerance: 1e-12,
