@@ -79,6 +79,14 @@ pub trait LinearSolver: Send {
     /// their forcing term and pick their warm start by it; the default does
     /// nothing.
     fn begin_sequence(&mut self) {}
+
+    /// Whether a matrix that is not positive definite may be regularized
+    /// and solved anyway (Cholesky's diagonal shift; `true` by default) or
+    /// should fail at once. [`crate::newton::Newton`] turns it off while it
+    /// probes the exact Hessian (projection on demand), so that a failed
+    /// probe costs one factorization, not a ladder of shifted retries. The
+    /// default does nothing (CG reports negative curvature either way).
+    fn set_regularization(&mut self, _allowed: bool) {}
 }
 
 /// Fill-reducing ordering of [`Cholesky`].
@@ -118,6 +126,8 @@ pub struct Cholesky {
     /// runs them, so the result depends on this number only, never on the
     /// pool: bit-identical for any thread count.
     pub factor_threads: usize,
+    /// See [`LinearSolver::set_regularization`].
+    regularize: bool,
 }
 
 impl std::fmt::Debug for Cholesky {
@@ -152,6 +162,7 @@ impl Cholesky {
             shift_growth: 100.0,
             max_retries: 8,
             factor_threads: 1,
+            regularize: true,
         }
     }
 
@@ -243,6 +254,10 @@ impl LinearSolver for Cholesky {
         "cholesky"
     }
 
+    fn set_regularization(&mut self, allowed: bool) {
+        self.regularize = allowed;
+    }
+
     fn solve(
         &mut self,
         a: SparseColMatRef<'_, usize, f64>,
@@ -271,6 +286,9 @@ impl LinearSolver for Cholesky {
         let mut attempts = 1;
         let mut shift = 0.0;
         if !self.factorize(None, a) {
+            if !self.regularize {
+                return Err(LinearSolveFailure::NotPositiveDefinite { shift: 0.0 }.into());
+            }
             let max_diag = self
                 .diagonal
                 .iter()
@@ -1019,6 +1037,11 @@ impl LinearSolver for Auto {
     fn begin_sequence(&mut self) {
         self.pcg.begin_sequence();
         self.cholesky.begin_sequence();
+    }
+
+    fn set_regularization(&mut self, allowed: bool) {
+        self.pcg.set_regularization(allowed);
+        self.cholesky.set_regularization(allowed);
     }
 
     fn solve(

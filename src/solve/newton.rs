@@ -40,8 +40,8 @@
 //! and changes the Newton direction. So by default each iteration solves
 //! with the exact Hessian, and falls back to the projected one when that
 //! solve shows the exact Hessian is not positive definite: negative
-//! curvature in CG, a diagonal shift or a failure in Cholesky, or a
-//! non-descent direction. The iteration then re-assembles with the
+//! curvature in CG, a failed Cholesky factorization (tried without the
+//! shifted retries), or a non-descent direction. The iteration then re-assembles with the
 //! projection and solves again, and the remaining iterations of that solve
 //! project from the start (the report flags `projected` per iteration).
 //! The minimizer is the same either way; only the path to it differs. See
@@ -299,6 +299,7 @@ impl Newton {
         let mut projection = s.first_projection();
         for _ in 0..s.max_iterations {
             let t0 = Instant::now();
+            let probing = projection != s.projection;
             let h = objective.gradient_hessian(z, &mut self.g, projection)?;
             let mut assembly_time = t0.elapsed();
             if !self.g.iter().all(|v| v.is_finite()) {
@@ -311,11 +312,12 @@ impl Newton {
             for (r, g) in self.rhs.iter_mut().zip(&self.g) {
                 *r = -g;
             }
+            // Probing the exact Hessian: no shifted retries, a failure is
+            // the answer.
+            self.solver.set_regularization(!probing);
             let mut solved = self.solver.solve(h, &self.rhs, &mut self.d);
-            if projection != s.projection
-                && gradient_norm > 0.0
-                && !self.is_positive_definite_solve(&solved)
-            {
+            self.solver.set_regularization(true);
+            if probing && gradient_norm > 0.0 && !self.is_positive_definite_solve(&solved) {
                 // The exact Hessian is not positive definite here: project,
                 // in this iteration and the rest of the solve.
                 projection = s.projection;

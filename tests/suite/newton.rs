@@ -203,6 +203,27 @@ fn cholesky_shifts_indefinite_matrices_and_reports_it() {
 }
 
 #[test]
+fn cholesky_without_regularization_fails_at_once_on_indefinite_matrices() {
+    // What Newton's probe of the exact Hessian asks for: no shifted
+    // retries, the failure is the answer; regularization back on, the
+    // same solver shifts as before.
+    let a = spd_matrix(50, -1.0);
+    let b = vec![1.0; 50];
+    let mut x = vec![0.0; 50];
+    let mut cholesky = Cholesky::new();
+    cholesky.set_regularization(false);
+    let err = cholesky.solve(a.as_ref(), &b, &mut x).unwrap_err();
+    assert!(err.to_string().contains("positive definite"), "{err}");
+    let definite = spd_matrix(50, 0.5);
+    assert_eq!(
+        cholesky.solve(definite.as_ref(), &b, &mut x).unwrap().shift,
+        0.0
+    );
+    cholesky.set_regularization(true);
+    assert!(cholesky.solve(a.as_ref(), &b, &mut x).unwrap().shift > 0.99);
+}
+
+#[test]
 fn newton_with_pcg_matches_cholesky() {
     let run = |newton: Newton| {
         let mut sys = block(1e5);
