@@ -8,9 +8,13 @@
 //! at a time, so a product streams about half the memory. Blocks are cut at
 //! consecutive index triples (3J, 3J+1, 3J+2), whatever the vertices are: a
 //! partly fixed vertex only shifts the cut, and missing entries of a block
-//! are stored as zeros. The product adds the same terms in the same order
-//! as the scalar CSC product ([`mat_vec_dot`](BlockCsc3::mat_vec_dot)):
-//! the results are bit-identical to it.
+//! are stored as zeros. The product ([`mat_vec_dot`](BlockCsc3::mat_vec_dot))
+//! adds each block's three terms first and then the block's sum to the
+//! row's accumulator, so each block puts one add on the accumulator's
+//! dependency chain instead of three (≈ 10 % of a 48k-tet implicit step at
+//! 1 thread): it equals the scalar CSC product up to the rounding of a
+//! reordered sum, and, chunked in fixed ranges, is bit-identical for any
+//! thread count.
 //!
 //! The pattern is analyzed once ([`BlockCsc3::update`] compares it with the
 //! last one) and the values are refilled in place on every update.
@@ -165,9 +169,8 @@ impl BlockCsc3 {
                             std::array::from_fn(|r| p.get(i0 + r).copied().unwrap_or(0.0))
                         };
                         for (cc, acc) in acc.iter_mut().enumerate() {
-                            *acc += b[3 * cc] * x[0];
-                            *acc += b[3 * cc + 1] * x[1];
-                            *acc += b[3 * cc + 2] * x[2];
+                            // One add on the accumulator's chain per block.
+                            *acc += b[3 * cc] * x[0] + b[3 * cc + 1] * x[1] + b[3 * cc + 2] * x[2];
                         }
                     }
                     for (cc, qj) in qs.iter_mut().enumerate() {
@@ -213,11 +216,21 @@ mod tests {
     }
 
     #[test]
-    fn products_are_bit_identical_to_the_scalar_product() {
+    fn products_equal_the_scalar_product_to_the_rounding_of_a_reordered_sum() {
         for (n, seed) in [(1, 1), (2, 2), (7, 3), (300, 4), (3 * 3072 + 2, 5)] {
             let a = random_symmetric(n, seed);
             let mut b = BlockCsc3::new();
             b.update(a.as_ref()).unwrap();
+            // |a| for the error bound of a sum of m terms in another order:
+            // |Δyᵢ| ≤ 2 m ε Σⱼ |aᵢⱼ xⱼ|, m the stored entries of row i.
+            let abs = SparseColMat::<usize, f64>::new(
+                a.symbolic().to_owned().unwrap(),
+                a.val().iter().map(|v| v.abs()).collect(),
+            );
+            let count = SparseColMat::<usize, f64>::new(
+                a.symbolic().to_owned().unwrap(),
+                vec![1.0; a.val().len()],
+            );
             for round in 0..2 {
                 let x: Vec<f64> = (0..n)
                     .map(|i| ((i * 7 + round) % 11) as f64 - 5.3)
@@ -227,7 +240,18 @@ mod tests {
                 let mut y = vec![0.0; n];
                 let mut partial = vec![[0.0; 2]; n.div_ceil(3 * CHUNK)];
                 let dot = b.mat_vec_dot(&x, &mut y, &mut partial);
-                assert_eq!(y, y_scalar, "n = {n}");
+                let x_abs: Vec<f64> = x.iter().map(|v| v.abs()).collect();
+                let (mut bound, mut m) = (vec![0.0; n], vec![0.0; n]);
+                symmetric_mat_vec(abs.as_ref(), &x_abs, &mut bound);
+                symmetric_mat_vec(count.as_ref(), &vec![1.0; n], &mut m);
+                for i in 0..n {
+                    let tol = 2.0 * m[i] * f64::EPSILON * bound[i];
+                    assert!((y[i] - y_scalar[i]).abs() <= tol, "n = {n}, row {i}");
+                }
+                // The product is deterministic: the same bits again.
+                let mut again = vec![0.0; n];
+                b.mat_vec_dot(&x, &mut again, &mut partial);
+                assert_eq!(again, y);
                 let expected: f64 = y_scalar.iter().zip(&x).map(|(y, x)| y * x).sum();
                 assert!((dot - expected).abs() <= 1e-12 * expected.abs().max(1.0));
             }
@@ -248,17 +272,29 @@ mod tests {
         let x: Vec<f64> = (0..50).map(|i| i as f64 * 0.1 - 2.0).collect();
         let (mut y, mut y_ref) = (vec![0.0; 50], vec![0.0; 50]);
         let mut partial = vec![[0.0; 2]; 1];
+        // The refilled copy multiplies exactly as a fresh copy of the new
+        // values does (the same blocks in the same order, bit for bit).
+        let fresh = |m: &SparseColMat<usize, f64>, x: &[f64]| {
+            let mut f = BlockCsc3::new();
+            f.update(m.as_ref()).unwrap();
+            let mut y = vec![0.0; x.len()];
+            f.mat_vec_dot(x, &mut y, &mut [[0.0; 2]; 1]);
+            y
+        };
         b.mat_vec_dot(&x, &mut y, &mut partial);
+        assert_eq!(y, fresh(&doubled, &x));
+        // And it is the doubled matrix's product (to rounding).
         symmetric_mat_vec(doubled.as_ref(), &x, &mut y_ref);
-        assert_eq!(y, y_ref);
+        for (y, r) in y.iter().zip(&y_ref) {
+            assert!((y - r).abs() <= 1e-12 * r.abs().max(1.0), "{y} vs {r}");
+        }
         // Another pattern and size.
         let c = random_symmetric(31, 8);
         b.update(c.as_ref()).unwrap();
         assert_eq!(b.nrows(), 31);
         let x = vec![1.0; 31];
-        let (mut y, mut y_ref) = (vec![0.0; 31], vec![0.0; 31]);
+        let mut y = vec![0.0; 31];
         b.mat_vec_dot(&x, &mut y, &mut partial);
-        symmetric_mat_vec(c.as_ref(), &x, &mut y_ref);
-        assert_eq!(y, y_ref);
+        assert_eq!(y, fresh(&c, &x));
     }
 }

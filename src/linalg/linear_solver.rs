@@ -808,8 +808,8 @@ impl LinearSolver for Pcg {
             v.resize(n, 0.0);
         }
         self.partial.resize(n.div_ceil(CG_CHUNK), [0.0; 2]);
-        // The products with A run on its 3×3-block copy (bit-identical to
-        // the scalar product, about half the memory traffic).
+        // The products with A run on its 3×3-block copy (about half the
+        // memory traffic of the scalar product).
         self.matrix.update(a).ok_or(Error::IndexOverflow {
             what: "PCG block rows",
             count: n.div_ceil(3),
