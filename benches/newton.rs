@@ -244,13 +244,13 @@ fn bench_step(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(5));
     let h = 1.0 / 60.0;
+    let materials = list("ERGON_STEP_MATERIALS", "neo_hookean");
     for (n, material) in list("ERGON_STEP_SIZES", "20").iter().flat_map(|n| {
-        list("ERGON_STEP_MATERIALS", "neo_hookean")
-            .into_iter()
-            .map(move |m| (n.clone(), m))
+        materials
+            .iter()
+            .map(move |m| (n.parse::<usize>().unwrap(), m))
     }) {
-        let n: usize = n.parse().unwrap();
-        let rest = cube_of(n, &material);
+        let rest = cube_of(n, material);
         for name in list("ERGON_STEP_SOLVERS", "cholesky,pcg,auto") {
             for threads in list("ERGON_STEP_THREADS", "1,2") {
                 let threads: usize = threads.parse().unwrap();
@@ -260,7 +260,7 @@ fn bench_step(c: &mut Criterion) {
                     .unwrap();
                 let mut euler =
                     ImplicitEuler::new(Newton::with_solver(step_settings(), solver(&name)));
-                let mut sys = cube_of(n, &material);
+                let mut sys = cube_of(n, material);
                 // One untimed pair of steps: analysis, workspaces, and the
                 // iteration counts of the timed steps (deterministic).
                 pool.install(|| {

@@ -43,8 +43,13 @@ impl EnergyDensity for LinearElastic {
             Need::Energy => Evaluation::value_only(self.psi(f)),
             Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
             Need::Hessian(projection) => {
-                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
-                let hessian = self.closed_projection(f, &a, projection);
+                let (value, gradient, _) = self.closed_psi_stress_tangent::<D, DD>(f);
+                // Only admissible states are projected (ψ = +∞ or NaN: zero).
+                let hessian = if value.is_finite() {
+                    self.closed_projection::<D, DD>(projection)
+                } else {
+                    SMatrix::zeros()
+                };
                 Evaluation {
                     value,
                     gradient,
@@ -84,15 +89,11 @@ impl LinearElastic {
     /// deviatoric matrices (P_dev = (𝕀 + 𝕋)/2 − vec(I)vec(I)ᵀ/D), 0 on skew
     /// ones (P_skew = (𝕀 − 𝕋)/2), Dλ + 2μ on vec(I)/√D (P_vol), 𝕋 the
     /// transpose map: the projection is f(2μ) P_dev + f(0) P_skew + f(Dλ + 2μ) P_vol.
+    /// The same at every F (the caller zeroes it where ψ is not finite).
     fn closed_projection<const D: usize, const DD: usize>(
         &self,
-        f: &SMatrix<f64, D, D>,
-        _a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        if !self.psi(f).is_finite() {
-            return SMatrix::zeros();
-        }
         let Lame { mu, lambda, .. } = self.lame;
         let d = D as f64;
         let (dev, skew, vol) = (

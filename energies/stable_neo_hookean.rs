@@ -96,7 +96,12 @@ impl EnergyDensity for StableNeoHookean {
             Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
             Need::Hessian(projection) => {
                 let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
-                let hessian = self.closed_projection(f, &a, projection);
+                // Only admissible states are projected (ψ = +∞ or NaN: zero).
+                let hessian = if value.is_finite() {
+                    self.closed_projection(f, &a, projection)
+                } else {
+                    SMatrix::zeros()
+                };
                 Evaluation {
                     value,
                     gradient,
@@ -138,15 +143,13 @@ impl StableNeoHookean {
     /// inverted), with c = μ'(1 − 1/(I₁ + 1)), Jᵢ = ∂J/∂σᵢ: shear
     /// c − λ'(J − α)σₖ, rotation c + λ'(J − α)σₖ (k the third index),
     /// scaling c δᵢⱼ + 2μ'σᵢσⱼ/(I₁+1)² + λ'JᵢJⱼ + (1 − δᵢⱼ) λ'(J − α)σₖ.
+    /// For admissible F (finite ψ) only.
     fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        if !self.psi(f).is_finite() {
-            return SMatrix::zeros();
-        }
         let (mu, lambda) = self.parameters(D);
         let alpha = Self::alpha(D, mu, lambda);
         let mut hessian: SMatrix<f64, DD, DD> = project_isotropic(f, a, projection, true, |s| {

@@ -77,7 +77,12 @@ impl EnergyDensity for StVK {
             Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
             Need::Hessian(projection) => {
                 let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
-                let hessian = self.closed_projection(f, &a, projection);
+                // Only admissible states are projected (ψ = +∞ or NaN: zero).
+                let hessian = if value.is_finite() {
+                    self.closed_projection(f, &a, projection)
+                } else {
+                    SMatrix::zeros()
+                };
                 Evaluation {
                     value,
                     gradient,
@@ -116,15 +121,13 @@ impl StVK {
     /// shear μ(σᵢ² + σᵢσⱼ + σⱼ² − 1) + λ/2 (I₁ − 3), rotation
     /// μ(σᵢ² − σᵢσⱼ + σⱼ² − 1) + λ/2 (I₁ − 3), scaling
     /// δᵢⱼ(μ(3σᵢ² − 1) + λ/2 (I₁ − 3)) + λσᵢσⱼ.
+    /// For admissible F (finite ψ) only.
     fn closed_projection<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         a: &SMatrix<f64, DD, DD>,
         projection: Projection,
     ) -> SMatrix<f64, DD, DD> {
-        if !self.psi(f).is_finite() {
-            return SMatrix::zeros();
-        }
         let Lame { mu, lambda, .. } = self.lame;
         let mut hessian: SMatrix<f64, DD, DD> = project_isotropic(f, a, projection, false, |s| {
             let t = 0.5 * lambda * (s.norm_squared() - 3.0);

@@ -143,8 +143,9 @@ impl BlockCsc3 {
         Some(())
     }
 
-    /// q = A p, with pᵀq returned: by symmetry q_j = Σᵢ Aᵢⱼ pᵢ over column
-    /// j in ascending i, as the scalar CSC product adds them. The partial
+    /// q = A p, with pᵀq returned: by symmetry q_j = Σᵢ Aᵢⱼ pᵢ over block
+    /// column J in ascending block row, each block's three terms summed
+    /// before they join the accumulator (see the [module docs](self)). The partial
     /// sums of pᵀq are taken over fixed chunks of `3 · 1024` rows (one per
     /// entry of `partial`, which must have `n.div_ceil(3072)` of them) and
     /// added in order: deterministic for any thread count.

@@ -41,9 +41,10 @@
 //! with the exact Hessian, and falls back to the projected one when that
 //! solve shows the exact Hessian is not positive definite: negative
 //! curvature in CG, a failed Cholesky factorization (tried without the
-//! shifted retries), or a non-descent direction. The iteration then re-assembles with the
-//! projection and solves again, and the remaining iterations of that solve
-//! project from the start (the report flags `projected` per iteration).
+//! shifted retries), or a non-descent direction. The iteration then
+//! re-assembles with the projection and solves again, and the remaining
+//! iterations of that solve project from the start (the report flags
+//! `projected` per iteration).
 //! The minimizer is the same either way; only the path to it differs. See
 //! Longva, Löschner, Fernández-Fernández, Bender, "Pitfalls of Projection:
 //! A Study of Newton-type Solvers for Incremental Potentials" (2023).
@@ -164,7 +165,7 @@ pub enum ProjectionPolicy {
     Always,
     /// Only once the exact Hessian has failed: each iteration first solves
     /// with the exact Hessian; if that solve meets negative curvature (CG),
-    /// needs a diagonal shift or fails (Cholesky), or gives no descent
+    /// fails (Cholesky, tried without its shifted retries), or gives no descent
     /// direction, the iteration re-assembles with the projection and solves
     /// again, and the rest of the solve projects from the start.
     ///
@@ -457,9 +458,11 @@ impl Newton {
         Ok(energy)
     }
 
-    /// Makes `d` (the linear solve's answer to H d = −g) a descent
-    /// direction: if gᵀd is not negative it becomes −g (steepest descent).
-    /// Returns gᵀd and whether it fell back.
+    /// gᵀd.
+    fn slope(&self) -> f64 {
+        self.g.iter().zip(&self.d).map(|(g, d)| g * d).sum()
+    }
+
     /// `true` when a solve with the exact Hessian shows nothing against its
     /// positive definiteness: it succeeded without a diagonal shift, CG met
     /// no negative curvature, and d = H⁻¹(−g) is a descent direction.
@@ -467,12 +470,14 @@ impl Newton {
         let Ok(info) = solved else {
             return false;
         };
-        let slope: f64 = self.g.iter().zip(&self.d).map(|(g, d)| g * d).sum();
-        info.shift == 0.0 && !info.negative_curvature && slope < 0.0
+        info.shift == 0.0 && !info.negative_curvature && self.slope() < 0.0
     }
 
+    /// Makes `d` (the linear solve's answer to H d = −g) a descent
+    /// direction: if gᵀd is not negative it becomes −g (steepest descent).
+    /// Returns gᵀd and whether it fell back.
     fn descent_direction(&mut self, gradient_norm: f64) -> (f64, bool) {
-        let slope: f64 = self.g.iter().zip(&self.d).map(|(g, d)| g * d).sum();
+        let slope = self.slope();
         if (slope.is_nan() || slope >= 0.0) && gradient_norm > 0.0 {
             self.d.copy_from_slice(&self.rhs);
             return (-gradient_norm * gradient_norm, true);
