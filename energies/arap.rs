@@ -42,7 +42,10 @@ impl EnergyDensity for Arap {
     ) -> DensityEvaluation<D, DD> {
         match need {
             Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Gradient => {
+                let (psi, p) = self.closed_psi_stress(f);
+                Evaluation::with_gradient(psi, p)
+            }
             Need::Hessian(projection) => {
                 let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
                 let hessian = self.closed_projection(f, &a, projection);
@@ -58,16 +61,22 @@ impl EnergyDensity for Arap {
 
 /// The closed forms behind `evaluate`.
 impl Arap {
-    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// ψ and P sharing one polar decomposition (+∞ with P = 0 where
+    /// either leaves f64).
+    fn closed_psi_stress<const D: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>) {
         let Some(r) = polar_rotation(f) else {
-            return SMatrix::zeros();
+            return (f64::INFINITY, SMatrix::zeros());
         };
         let d = f - r;
         let mut p = d * (2.0 * self.mu);
-        overflow_to_inadmissible(norm_squared(&d) * self.mu, &mut [p.as_mut_slice()], || {
-            finite_entries(f)
-        });
-        p
+        let psi =
+            overflow_to_inadmissible(norm_squared(&d) * self.mu, &mut [p.as_mut_slice()], || {
+                finite_entries(f)
+            });
+        (psi, p)
     }
 
     /// ψ, P and ∂P/∂F sharing one polar decomposition; +∞ with zero

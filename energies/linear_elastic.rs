@@ -41,7 +41,10 @@ impl EnergyDensity for LinearElastic {
     ) -> DensityEvaluation<D, DD> {
         match need {
             Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Gradient => {
+                let (psi, p) = self.closed_psi_stress(f);
+                Evaluation::with_gradient(psi, p)
+            }
             Need::Hessian(projection) => {
                 let (value, gradient, _) = self.closed_psi_stress_tangent::<D, DD>(f);
                 // Only admissible states are projected (ψ = +∞ or NaN: zero).
@@ -62,12 +65,17 @@ impl EnergyDensity for LinearElastic {
 
 /// The closed forms behind `evaluate`.
 impl LinearElastic {
-    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// ψ and P (+∞ with P = 0 where either leaves f64).
+    fn closed_psi_stress<const D: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>) {
         let eps = cauchy_strain(f);
         let mut p =
             eps * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * eps.trace());
-        overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
-        p
+        let psi =
+            overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
+        (psi, p)
     }
 
     /// ψ and the closed-form P and tangent below, bundled; +∞ with zero
@@ -76,7 +84,10 @@ impl LinearElastic {
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let (mut p, mut a) = (self.closed_stress(f), self.constant_tangent::<D, DD>());
+        let (mut p, mut a) = (
+            self.closed_psi_stress(f).1,
+            self.constant_tangent::<D, DD>(),
+        );
         let psi = overflow_to_inadmissible(
             self.psi(f),
             &mut [p.as_mut_slice(), a.as_mut_slice()],

@@ -55,7 +55,10 @@ impl EnergyDensity for NeoHookean {
     ) -> DensityEvaluation<D, DD> {
         match need {
             Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Gradient => {
+                let (psi, p) = self.closed_psi_stress(f);
+                Evaluation::with_gradient(psi, p)
+            }
             Need::Hessian(projection) => {
                 let e = self.closed_psi_stress_tangent::<D, DD>(f);
                 if projection == Projection::None || !e.value.is_finite() {
@@ -106,16 +109,21 @@ impl EnergyDensity for NeoHookean {
 
 /// The closed forms behind `evaluate`.
 impl NeoHookean {
-    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// ψ and P sharing one determinant, inverse and logarithm (+∞ with
+    /// P = 0 where inadmissible or beyond f64).
+    fn closed_psi_stress<const D: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>) {
         let Some((ln_j, g)) = ln_det(f).zip(inverse(f)) else {
-            return SMatrix::zeros();
+            return (f64::INFINITY, SMatrix::zeros());
         };
         let Lame { mu, lambda, .. } = self.lame;
         let mut p = f * mu + g.transpose() * (lambda * ln_j - mu);
-        overflow_to_inadmissible(self.psi_from(f, ln_j), &mut [p.as_mut_slice()], || {
+        let psi = overflow_to_inadmissible(self.psi_from(f, ln_j), &mut [p.as_mut_slice()], || {
             finite_entries(f)
         });
-        p
+        (psi, p)
     }
 
     /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm

@@ -93,7 +93,10 @@ impl EnergyDensity for StableNeoHookean {
     ) -> DensityEvaluation<D, DD> {
         match need {
             Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Gradient => {
+                let (psi, p) = self.closed_psi_stress(f);
+                Evaluation::with_gradient(psi, p)
+            }
             Need::Hessian(projection) => {
                 let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
                 // Only admissible states are projected (ψ = +∞ or NaN: zero).
@@ -114,13 +117,18 @@ impl EnergyDensity for StableNeoHookean {
 
 /// The closed forms behind `evaluate`.
 impl StableNeoHookean {
-    fn closed_stress<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    /// ψ and P (+∞ with P = 0 where either leaves f64).
+    fn closed_psi_stress<const D: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+    ) -> (f64, SMatrix<f64, D, D>) {
         let (mu, lambda) = self.parameters(D);
         let i1 = first_invariant(f);
         let dj = det(f) - Self::alpha(D, mu, lambda);
         let mut p = f * (mu * (1.0 - 1.0 / (i1 + 1.0))) + cofactor(f) * (lambda * dj);
-        overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
-        p
+        let psi =
+            overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
+        (psi, p)
     }
 
     /// ψ and the closed-form P and tangent below, bundled; +∞ with zero
@@ -130,7 +138,7 @@ impl StableNeoHookean {
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
         let (mut p, mut a): (_, SMatrix<f64, DD, DD>) =
-            (self.closed_stress(f), self.tangent_unguarded(f));
+            (self.closed_psi_stress(f).1, self.tangent_unguarded(f));
         let psi = overflow_to_inadmissible(
             self.psi(f),
             &mut [p.as_mut_slice(), a.as_mut_slice()],

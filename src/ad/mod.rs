@@ -11,8 +11,10 @@
 //!
 //! # Strategy
 //!
-//! First derivatives (`first_piola`, `stencil_gradient`) use num-dual's
-//! forward-mode `DualVec`. Second derivatives (`psi_stress_tangent`,
+//! First derivatives (`first_piola`, `stencil_gradient`, and a
+//! `Need::Gradient` request) use one forward pass of a dense gradient dual
+//! (`src/ad/forward.rs`: the value and `[f64; K]`, no tape, no `Option`).
+//! Second derivatives (`psi_stress_tangent`,
 //! `tangent`, `stencil_energy_gradient_hessian`, `stencil_hessian`) use a
 //! tape (`src/ad/tape.rs`): the energy runs once on a 16-byte scalar that
 //! records every operation on non-constant numbers (except adding a
@@ -41,13 +43,14 @@ use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
 use crate::math::{AssertDim, AssertSquare};
 use crate::projection::project_symmetric;
-use crate::stencil::{flatten, unflatten, AssertCoords, Stencil};
-use nalgebra::{Const, SMatrix, SVector, Vector3};
-use num_dual::{gradient, Derivative, DualVec};
+use crate::stencil::{AssertCoords, Stencil};
+use nalgebra::{SMatrix, SVector, Vector3};
 
 mod elementary;
+mod forward;
 mod scalar_traits;
 mod tape;
+use forward::GradDual;
 use tape::{Pass, TapeDual};
 
 /// ψ and, as `need` says, P and the projected tangent, by AD over the
@@ -55,8 +58,9 @@ use tape::{Pass, TapeDual};
 /// material overrides:
 ///
 /// - `Energy`: ψ on `f64`;
-/// - `Gradient`: ψ and P from the reverse sweep of one tape pass (the same
-///   P, bit for bit, as a Hessian request gives);
+/// - `Gradient`: ψ and P from one forward pass of a D²-wide dense gradient
+///   dual (`src/ad/forward.rs`; what MPM and the explicit integrators
+///   call), equal to the P of a Hessian request to rounding;
 /// - `Hessian(p)`: ψ, P and ∂P/∂F from ONE second-order pass
 ///   ([`psi_stress_tangent`]), then [`project_symmetric`] (its Gershgorin
 ///   and Cholesky tests return a definite tangent untouched, so only an
@@ -69,14 +73,15 @@ pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
     match need {
         Need::Energy => Evaluation::value_only(m.psi(f)),
         Need::Gradient => {
-            // The reverse sweep of the same tape: P bit-identical to the P
-            // of a Hessian request (a line search compares them).
+            // One forward pass over the DD entries of F (what MPM and the
+            // explicit integrators call); its P equals the tape's of a
+            // Hessian request to rounding.
+            let () = AssertSquare::<D, DD>::OK;
             let x: [f64; DD] = std::array::from_fn(|k| f.as_slice()[k]);
-            let (pass, v) = Pass::begin(&x);
-            let psi = m.psi(&SMatrix::<TapeDual, D, D>::from_fn(|i, j| v[i + D * j]));
-            let mut p = SMatrix::<f64, D, D>::zeros();
-            let psi = pass.gradient(psi, p.as_mut_slice());
-            Evaluation::with_gradient(psi, p)
+            let (psi, p) = forward_gradient(&x, |v| {
+                m.psi(&SMatrix::<GradDual<DD>, D, D>::from_fn(|i, j| v[i + D * j]))
+            });
+            Evaluation::with_gradient(psi, SMatrix::from_column_slice(&p))
         }
         Need::Hessian(projection) => {
             let (value, gradient, a) = psi_stress_tangent::<M, D, DD>(m, f);
@@ -91,8 +96,8 @@ pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
 
 /// E and, as `need` says, ∂E/∂x and the projected ∂²E/∂x² of a stencil by
 /// AD over its `K` coordinates — the default of [`Stencil::evaluate`]:
-/// `Gradient` is the reverse sweep of one tape pass (the gradient of a
-/// Hessian request, bit for bit), `Hessian(p)` one
+/// `Gradient` is one forward pass of a K-wide dense gradient dual (equal
+/// to the gradient of a Hessian request to rounding), `Hessian(p)` one
 /// second-order tape pass ([`stencil_energy_gradient_hessian`]) then
 /// [`project_symmetric`].
 pub fn evaluate_stencil<S: Stencil<N, K> + ?Sized, const N: usize, const K: usize>(
@@ -104,15 +109,7 @@ pub fn evaluate_stencil<S: Stencil<N, K> + ?Sized, const N: usize, const K: usiz
     match need {
         Need::Energy => Evaluation::value_only(s.energy(x)),
         Need::Gradient => {
-            // The reverse sweep of the same tape as a Hessian request, so
-            // that both give the same gradient bit for bit.
-            let q: [f64; K] = std::array::from_fn(|i| x[i / 3][i % 3]);
-            let (pass, v) = Pass::begin(&q);
-            let e = s.energy(&std::array::from_fn(|a| {
-                Vector3::new(v[3 * a], v[3 * a + 1], v[3 * a + 2])
-            }));
-            let mut g = SVector::<f64, K>::zeros();
-            let e = pass.gradient(e, g.as_mut_slice());
+            let (e, g) = stencil_energy_gradient(s, x);
             Evaluation::with_gradient(e, g)
         }
         Need::Hessian(projection) => {
@@ -141,25 +138,30 @@ fn psi_first_piola<M: EnergyDensity + ?Sized, const D: usize>(
     f: &SMatrix<f64, D, D>,
 ) -> (f64, SMatrix<f64, D, D>) {
     let () = AssertDim::<D>::OK;
-    let mut p = SMatrix::<f64, D, D>::zeros();
-    let mut psi = 0.0;
-    for c in 0..D {
-        let fd: SMatrix<DualVec<f64, Const<D>>, D, D> = SMatrix::from_fn(|i, j| {
-            let mut v = DualVec::from_re(f[(i, j)]);
-            if j == c {
-                v.eps = Derivative::derivative_generic(Const::<D>, Const::<1>, i);
-            }
-            v
-        });
-        let y = m.psi(&fd);
-        psi = y.re;
-        let eps = y.eps.unwrap_generic(Const::<D>, Const::<1>);
-        p.set_column(c, &eps);
+    let (psi, p) = if D == 2 {
+        let e = evaluate::<M, 2, 4>(m, &SMatrix::from_column_slice(f.as_slice()), Need::Gradient);
+        (e.value, SMatrix::from_column_slice(e.gradient.as_slice()))
+    } else {
+        let e = evaluate::<M, 3, 9>(m, &SMatrix::from_column_slice(f.as_slice()), Need::Gradient);
+        (e.value, SMatrix::from_column_slice(e.gradient.as_slice()))
+    };
+    if psi.is_finite() {
+        (psi, p)
+    } else {
+        (psi, SMatrix::zeros())
     }
-    if !psi.is_finite() {
-        p = SMatrix::zeros();
-    }
-    (psi, p)
+}
+
+/// The value and gradient of `y(v)` at `x` by one forward pass of a
+/// `K`-wide [`GradDual`] (`v` the `K` variables).
+#[inline(always)]
+fn forward_gradient<const K: usize>(
+    x: &[f64; K],
+    y: impl FnOnce(&[GradDual<K>; K]) -> GradDual<K>,
+) -> (f64, [f64; K]) {
+    let v: [GradDual<K>; K] = std::array::from_fn(|k| GradDual::variable(x[k], k));
+    let y = y(&v);
+    (y.value(), *y.gradient())
 }
 
 /// ∂P/∂F = ∂²ψ/∂F² by second-order AD over the `DD = D²` entries of F
@@ -195,8 +197,22 @@ pub fn stencil_gradient<S: Stencil<N, K> + ?Sized, const N: usize, const K: usiz
     s: &S,
     x: &[Vector3<f64>; N],
 ) -> SVector<f64, K> {
+    stencil_energy_gradient(s, x).1
+}
+
+/// E and ∂E/∂x of a stencil by one forward pass over its `K` coordinates.
+fn stencil_energy_gradient<S: Stencil<N, K> + ?Sized, const N: usize, const K: usize>(
+    s: &S,
+    x: &[Vector3<f64>; N],
+) -> (f64, SVector<f64, K>) {
     let () = AssertCoords::<N, K>::OK;
-    gradient(|q| s.energy(&unflatten(&q)), &flatten(x)).1
+    let q: [f64; K] = std::array::from_fn(|i| x[i / 3][i % 3]);
+    let (e, g) = forward_gradient(&q, |v| {
+        s.energy(&std::array::from_fn(|a| {
+            Vector3::new(v[3 * a], v[3 * a + 1], v[3 * a + 2])
+        }))
+    });
+    (e, SVector::from(g))
 }
 
 /// ∂²E/∂x² of a stencil by second-order AD over its `K` coordinates.
@@ -349,9 +365,16 @@ mod tests {
                 1e-12,
             );
             // The trait defaults and AdOnly agree with the free functions:
-            // the default is the one tape pass, bit for bit, and a gradient
-            // request gives the P of a Hessian request.
-            assert_eq!(m.first_piola(f), p);
+            // a gradient request is the forward pass of `first_piola`, bit
+            // for bit, and equals the tape's P of a Hessian request to
+            // rounding (a few ulps of the largest term).
+            assert_eq!(m.first_piola(f), p1);
+            assert_close(
+                &format!("{what} P fwd/tape"),
+                p1.as_slice(),
+                p.as_slice(),
+                1e-14,
+            );
             assert_eq!(m.psi_stress_tangent::<D, DD>(f), (psi_ad, p, a));
             assert_eq!(
                 AdOnly(PsiOnly(Borrowed(&m)))
@@ -511,8 +534,10 @@ mod tests {
         s: &S,
         x: &[Vector3<f64>; N],
     ) {
-        let (e, g, h): (f64, SVector<f64, K>, SMatrix<f64, K, K>) =
-            num_dual::hessian(|q| s.energy(&unflatten(&q)), &flatten(x));
+        let (e, g, h): (f64, SVector<f64, K>, SMatrix<f64, K, K>) = num_dual::hessian(
+            |q| s.energy(&crate::stencil::unflatten(&q)),
+            &crate::stencil::flatten(x),
+        );
         let (e_ad, g_ad, h_ad) = stencil_energy_gradient_hessian(s, x);
         assert_close(&format!("{name} E"), &[e_ad], &[e], 1e-12);
         assert_close(&format!("{name} ∇E"), g_ad.as_slice(), g.as_slice(), 1e-12);

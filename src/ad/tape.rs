@@ -361,40 +361,6 @@ impl Pass {
     }
 }
 
-impl Pass {
-    /// Ends the pass with the reverse sweep only: the value of `y` and its
-    /// gradient (written to `g`, of length K), bit-identical to the
-    /// gradient [`hessian`](Self::hessian) gives (the same sweep).
-    pub(crate) fn gradient(self, y: TapeDual, g: &mut [f64]) -> f64 {
-        g.fill(0.0);
-        if y.is_const() {
-            return y.re;
-        }
-        if y.pass != self.id {
-            foreign_number();
-        }
-        let t = &mut *tape().borrow_mut();
-        let nodes = &t.nodes[self.base..self.base + y.node as usize + 1];
-        let m = nodes.len();
-        t.adj.clear();
-        t.adj.resize(m, 0.0);
-        let adj = &mut t.adj[..];
-        adj[m - 1] = 1.0;
-        for i in (1..m).rev() {
-            let n = &nodes[i];
-            let w = adj[i];
-            if w != 0.0 {
-                adj[n.a as usize] += w * n.da;
-                adj[n.b as usize] += w * n.db;
-            }
-        }
-        for (k, gk) in g.iter_mut().enumerate().take(m.saturating_sub(1)) {
-            *gk = adj[k + 1];
-        }
-        y.re
-    }
-}
-
 impl Drop for Pass {
     fn drop(&mut self) {
         let mut t = tape().borrow_mut();

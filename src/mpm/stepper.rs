@@ -349,6 +349,7 @@ impl Mpm {
     }
 
     /// Stencils of every particle and the counting sort by block.
+    #[inline(never)]
     fn sort(&mut self) -> Result<()> {
         let grid = &self.grid;
         let n = self.particles.len();
@@ -370,7 +371,8 @@ impl Mpm {
             .for_each(|((st, b), p)| match grid.stencil(&p.x) {
                 Some(found) => {
                     *st = found;
-                    *b = grid.block_index(found.0.map(|i| i / BLOCK)) as u32;
+                    let [i, j, k] = found.0;
+                    *b = grid.block_index([i / BLOCK, j / BLOCK, k / BLOCK]) as u32;
                 }
                 None => *b = u32::MAX,
             });
@@ -412,6 +414,7 @@ impl Mpm {
     }
 
     /// P2G into one footprint buffer per active block.
+    #[inline(never)]
     fn p2g(&mut self, dt: f64) {
         let s = &mut self.scratch;
         let need = s.active.len() * HALO3;
@@ -426,21 +429,28 @@ impl Mpm {
             .par_chunks_mut(HALO3)
             .zip(s.active.par_iter())
             .for_each(|(buf, &b)| {
+                let buf: &mut [Node; HALO3] = buf.try_into().expect("one footprint");
                 buf.fill([0.0; 4]);
-                let origin = grid.block_coords(b as usize).map(|c| c * BLOCK);
+                let [ox, oy, oz] = grid.block_coords(b as usize);
+                let origin = [ox * BLOCK, oy * BLOCK, oz * BLOCK];
                 for &p in &order[start[b as usize] as usize..start[b as usize + 1] as usize] {
                     let p = p as usize;
                     let particle = &particles[p];
                     let (base, fx) = &stencil[p];
                     let tau = materials[particle.material as usize]
                         .kirchhoff(&particle.f, particle.plastic);
-                    let local = [0, 1, 2].map(|a| base[a] - origin[a]);
+                    let local = [
+                        base[0] - origin[0],
+                        base[1] - origin[1],
+                        base[2] - origin[2],
+                    ];
                     scatter(buf, local, fx, particle, &tau, dt, dx);
                 }
             });
     }
 
     /// Sums the footprints into the grid and updates node velocities.
+    #[inline(never)]
     fn grid_update(&mut self, dt: f64) {
         let grid = &mut self.grid;
         let s = &self.scratch;
@@ -550,6 +560,7 @@ impl Mpm {
 
     /// G2P: velocities, affine matrices, F, plasticity, positions. Returns
     /// the largest particle speed and wave speed after the step.
+    #[inline(never)]
     fn g2p(&mut self, dt: f64) -> (f64, f64) {
         let grid = &self.grid;
         let (bs, ls) = grid.strides();
@@ -561,12 +572,14 @@ impl Mpm {
             .zip(self.scratch.stencil.par_iter())
             .with_min_len(256)
             .map(|(p, (base, fx))| {
-                let index = [0, 1, 2].map(|a| {
-                    [0, 1, 2].map(|t| {
+                // Storage offset of node base + t along each axis.
+                let mut index = [[0; 3]; 3];
+                for (a, ia) in index.iter_mut().enumerate() {
+                    for (t, it) in ia.iter_mut().enumerate() {
                         let i = base[a] + t;
-                        (i / BLOCK) * bs[a] + (i % BLOCK) * ls[a]
-                    })
-                });
+                        *it = (i / BLOCK) * bs[a] + (i % BLOCK) * ls[a];
+                    }
+                }
                 let (v, c) = gather(nodes, index, fx, dx);
                 let material = materials[p.material as usize].as_ref();
                 p.v = v;

@@ -147,10 +147,15 @@ fn sparse_hessian_matches_dense_reference_on_free_dofs() {
                 );
             }
         }
-        // Gradient from gradient_hessian equals the gradient-only path.
+        // Gradient from gradient_hessian equals the gradient-only path: bit
+        // for bit for the hand-coded Neo-Hookean, to rounding for the AD
+        // stencils (a forward pass there, the tape's reverse sweep here).
         let mut g2 = vec![0.0; sys.num_dofs()];
         asm.gradient(&sys, &x, &mut g2);
-        assert_eq!(g, g2);
+        let gscale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (a, b)) in g.iter().zip(&g2).enumerate() {
+            assert!((a - b).abs() <= 1e-14 * gscale, "gradient {i}: {a} vs {b}");
+        }
     }
 }
 
