@@ -5,7 +5,10 @@
 //!   ρ = 1, gravity 9.8 along −y, separating walls 3 nodes deep, and the
 //!   weakly compressible fluid as a user writes it: ψ = k/2 (J − 1)²,
 //!   k = E = 400 (Taichi's pressure is E (J − 1), ours the ψ's
-//!   τ = k (J − 1) J I: the same model to first order);
+//!   τ = k (J − 1) J I: the same model to first order), with the
+//!   [`Liquid`] plasticity (Fₑ = J^{1/3} I, what Taichi's J-only fluid
+//!   does; without it F piles up shear and the scene blows up after
+//!   ≈ 1,500 steps, see `tests/mpm.rs`);
 //! - `fluid_64k`: its 64³ setting, 65,536 particles, dt = 2·10⁻⁴;
 //! - `corotated_8k` / `neo_hookean_8k` / `psi_only_neo_hookean_8k`: the
 //!   8k scene with E = 400, ν = 0.2 through the built-in Corotated (polar
@@ -20,7 +23,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ergon::energies::{Corotated, NeoHookean};
-use ergon::mpm::{Condition, Grid, Material, Mpm, ParticleMaterial, Walls};
+use ergon::mpm::{Condition, Grid, Liquid, Material, Mpm, ParticleMaterial, Walls};
 use ergon::prelude::*;
 
 /// ψ = k/2 (J − 1)²: a weakly compressible fluid, written as a user would.
@@ -87,12 +90,12 @@ fn bench(c: &mut Criterion) {
     let scenes: [(&str, Make, f64); 5] = [
         (
             "fluid_8k",
-            || scene(Material::elastic(Fluid { k: 400.0 }).expect("m"), 32),
+            || scene(Material::new(Fluid { k: 400.0 }, Liquid).expect("m"), 32),
             4e-4,
         ),
         (
             "fluid_64k",
-            || scene(Material::elastic(Fluid { k: 400.0 }).expect("m"), 64),
+            || scene(Material::new(Fluid { k: 400.0 }, Liquid).expect("m"), 64),
             2e-4,
         ),
         (

@@ -6,7 +6,9 @@
 use ergon::ad::AdOnly;
 use ergon::energies::{Corotated, HalfSpaceBarrier, NeoHookean};
 use ergon::mesh::tet_box;
-use ergon::mpm::{Cfl, Collider, Condition, Grid, Material, Mpm, Path, Plasticity, Snow, Walls};
+use ergon::mpm::{
+    Cfl, Collider, Condition, Grid, Liquid, Material, Mpm, Path, Plasticity, Snow, Walls,
+};
 use ergon::prelude::*;
 use std::sync::atomic::Ordering;
 
@@ -529,6 +531,72 @@ fn snow_clamps_singular_values_and_keeps_the_total_volume() {
     let mut jp = 1.0;
     assert!((snow.project(&small, &mut jp) - small).norm() < 1e-14 && (jp - 1.0).abs() < 1e-15);
     assert!(Snow::new(1.5, 0.01, 10.0).is_err() && Snow::new(0.1, 0.01, f64::NAN).is_err());
+}
+
+/// ψ = k/2 (J − 1)²: a weakly compressible fluid, no shear stiffness.
+struct WeaklyCompressible {
+    k: f64,
+}
+
+impl EnergyDensity for WeaklyCompressible {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let j = det(f) - 1.0;
+        j * j * (0.5 * self.k)
+    }
+}
+
+/// The fluid of `benches/mpm.rs` on a 16³ grid: a block of 1,024
+/// particles collapsing under gravity between separating walls.
+fn dam_break(plasticity: impl Plasticity + 'static) -> Mpm {
+    let n_grid = 16;
+    let dx = 1.0 / n_grid as f64;
+    let mut mpm = Mpm::new(Grid::new(Vector3::zeros(), dx, [n_grid; 3]).unwrap());
+    mpm.set_walls(Walls::all(Condition::Separating)).unwrap();
+    mpm.set_gravity(Vector3::new(0.0, -9.8, 0.0)).unwrap();
+    let m = mpm.add_material(Material::new(WeaklyCompressible { k: 400.0 }, plasticity).unwrap());
+    let n = n_grid.pow(3) / 4;
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let points: Vec<_> = (0..n)
+        .map(|_| Vector3::new(uniform(), uniform(), uniform()) * 0.4 + Vector3::repeat(0.15))
+        .collect();
+    mpm.seed_points(m, &points, 0.4f64.powi(3) / n as f64, 1.0)
+        .unwrap();
+    mpm
+}
+
+#[test]
+fn liquid_plasticity_keeps_only_the_volume_change_and_the_fluid_motion() {
+    // The projection: Fₑ = J^{1/3} I, with the trial's J.
+    let f = Matrix3::new(1.3, 0.4, 0.0, -0.2, 0.8, 0.1, 0.05, 0.0, 1.1);
+    let fe = Liquid.project(&f, &mut 1.0);
+    let c = f.determinant().cbrt();
+    assert!((fe - Matrix3::from_diagonal_element(c)).norm() < 1e-15);
+    assert!((fe.determinant() - f.determinant()).abs() < 1e-14);
+    // A ψ of J gives a stress τ = ψ'(J) J I of J alone, so the motion is
+    // the same with or without the projection; without it F piles up shear.
+    let (mut elastic, mut liquid) = (dam_break(ergon::mpm::Elastic), dam_break(Liquid));
+    for _ in 0..800 {
+        elastic.step(8e-4).unwrap();
+        liquid.step(8e-4).unwrap();
+    }
+    let mut shear = 0.0f64;
+    for (a, b) in elastic.particles().iter().zip(liquid.particles()) {
+        assert!((a.x - b.x).norm() < 1e-9, "{} vs {}", a.x, b.x);
+        let j = b.f.determinant();
+        assert!((b.f - Matrix3::from_diagonal_element(j.cbrt())).norm() < 1e-15);
+        assert!((a.f.determinant() - j).abs() < 1e-9);
+        shear = shear.max(a.f.norm());
+    }
+    assert!(
+        shear > 5.0,
+        "the elastic F stayed near isotropic: |F| ≤ {shear}"
+    );
 }
 
 #[test]

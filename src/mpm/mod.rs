@@ -15,7 +15,7 @@
 //! | [`grid`] | the background grid, stored block by block ([`Grid`]) |
 //! | [`transfer`] | quadratic B-spline weights, the P2G and G2P kernels |
 //! | [`material`] | ψ + plasticity behind one object-safe trait ([`Material`], [`ParticleMaterial`]) |
-//! | [`plasticity`] | the plasticity hook ([`Plasticity`]), [`Snow`] |
+//! | [`plasticity`] | the plasticity hook ([`Plasticity`]), [`Liquid`], [`Snow`] |
 //! | [`boundary`] | domain [`Walls`] and kinematic [`Collider`]s |
 //! | [`timestep`] | the CFL bound ([`Cfl`]) and the [`StepReport`] |
 //! | [`seeding`] | particles from a box or a [`TetMesh`](crate::mesh::TetMesh) |
@@ -40,6 +40,6 @@ pub use grid::Grid;
 pub use material::{Material, ParticleMaterial};
 pub use output::ParticleFields;
 pub use particles::Particle;
-pub use plasticity::{Elastic, Plasticity, Snow};
+pub use plasticity::{Elastic, Liquid, Plasticity, Snow};
 pub use stepper::Mpm;
 pub use timestep::{Cfl, StepReport};

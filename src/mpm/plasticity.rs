@@ -38,6 +38,26 @@ impl Plasticity for Elastic {
     }
 }
 
+/// A liquid: all shear is plastic flow. The elastic part keeps only the
+/// volume change, Fₑ = J^{1/3} I with J = det F_trial (the state is not
+/// used).
+///
+/// Use it with a ψ of J (a weakly compressible fluid, ψ = k/2 (J − 1)²):
+/// such a ψ has no shear stiffness, so with [`Elastic`] the particles' F
+/// would accumulate shear without bound while J stays near 1, until det F
+/// is lost to rounding and the step blows up (the 8k-particle scene of
+/// `benches/mpm.rs` does so after ≈ 1,500 steps). Keeping J alone is also
+/// what Taichi's `mpm3d` fluid does; for a ψ of J the stress is unchanged.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Liquid;
+
+impl Plasticity for Liquid {
+    #[inline]
+    fn project(&self, f_trial: &Matrix3<f64>, _state: &mut f64) -> Matrix3<f64> {
+        Matrix3::from_diagonal_element(f_trial.determinant().cbrt())
+    }
+}
+
 /// The snow model of Stomakhin, Schroeder, Chai, Teran and Selle, "A
 /// Material Point Method for Snow Simulation" (SIGGRAPH 2013): the singular
 /// values of the trial Fₑ are clamped to [1 − θ_c, 1 + θ_s]; what is cut off
