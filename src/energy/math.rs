@@ -361,11 +361,13 @@ pub fn polar_rotation<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> Option<S
         if change < 1e-2 {
             scaling = false;
         }
-        // Two more steps once the real part has settled, so that the dual
-        // parts (which converge at the same quadratic rate) settle too.
+        // Once the real part has settled (a step below 1e-13: the iterate
+        // is then exact to rounding, the convergence being quadratic), plain
+        // f64 is done; dual numbers take two more steps so that their
+        // derivative parts (converging at the same rate) settle too.
         if change < 1e-13 {
             settled += 1;
-            if settled >= 2 {
+            if settled >= if T::NDERIV == 0 { 1 } else { 2 } {
                 return Some(x);
             }
         }
