@@ -10,6 +10,12 @@ use super::transfer::{gather, scatter};
 use crate::error::{ensure_finite, Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
+use std::sync::atomic::AtomicU32;
+use std::sync::atomic::Ordering::Relaxed;
+
+/// Particles per chunk of the parallel counting sort (fixed, so that the
+/// work split does not depend on the thread count).
+const SORT_CHUNK: usize = 4096;
 
 /// Explicit MLS-MPM with APIC transfers on a regular grid, driven by the
 /// particles' [`EnergyDensity`](crate::EnergyDensity) through P(F).
@@ -64,8 +70,12 @@ struct Scratch {
     /// Block of each particle (then: its stencil base and offset).
     stencil: Vec<([usize; 3], Vector3<f64>)>,
     block_of: Vec<u32>,
-    /// Particle indices sorted by block.
-    order: Vec<u32>,
+    /// Particle indices sorted by block (each slot written once per step,
+    /// by the chunk that owns it: integer stores, so plain relaxed atomics).
+    order: Vec<AtomicU32>,
+    /// Per sorting chunk and block: the particle count, then the chunk's
+    /// cursor into `order` (chunk-major, `num_blocks` per chunk).
+    counts: Vec<u32>,
     /// Start of each block's particles in `order` (num_blocks + 1).
     start: Vec<u32>,
     /// Blocks holding particles, increasing.
@@ -362,7 +372,9 @@ impl Mpm {
         }
         s.stencil.resize(n, ([0; 3], Vector3::zeros()));
         s.block_of.resize(n, 0);
-        s.order.resize(n, 0);
+        if s.order.len() != n {
+            s.order = (0..n).map(|_| AtomicU32::new(0)).collect();
+        }
         // Stencils in parallel (each particle independent).
         s.stencil
             .par_iter_mut()
@@ -384,32 +396,51 @@ impl Mpm {
                 grid.upper()
             )));
         }
-        // Stable counting sort: particles of a block keep their order.
-        s.start.fill(0);
-        for &b in &s.block_of {
-            s.start[b as usize + 1] += 1;
-        }
-        for b in 0..nb {
-            s.start[b + 1] += s.start[b];
-        }
+        // Stable counting sort (particles of a block keep their order), in
+        // parallel over fixed chunks of particles: per-chunk histograms, one
+        // serial prefix sum over (block, chunk), then each chunk places its
+        // particles. The chunks do not depend on the thread count, and the
+        // result is the serial stable sort's.
+        let chunks = n.div_ceil(SORT_CHUNK);
+        s.counts.resize(chunks * nb, 0);
+        s.counts
+            .par_chunks_mut(nb)
+            .zip(s.block_of.par_chunks(SORT_CHUNK))
+            .for_each(|(count, blocks)| {
+                count.fill(0);
+                for &b in blocks {
+                    count[b as usize] += 1;
+                }
+            });
         s.active_of.fill(u32::MAX);
         s.active.clear();
+        let mut run = 0u32;
         for b in 0..nb {
-            if s.start[b + 1] > s.start[b] {
+            s.start[b] = run;
+            for c in 0..chunks {
+                let k = &mut s.counts[c * nb + b];
+                let count = *k;
+                *k = run;
+                run += count;
+            }
+            if run > s.start[b] {
                 s.active_of[b] = s.active.len() as u32;
                 s.active.push(b as u32);
             }
         }
-        // `start` is consumed as a cursor, then restored by one shift.
-        for (p, &b) in s.block_of.iter().enumerate() {
-            let c = &mut s.start[b as usize];
-            s.order[*c as usize] = p as u32;
-            *c += 1;
-        }
-        for b in (1..=nb).rev() {
-            s.start[b] = s.start[b - 1];
-        }
-        s.start[0] = 0;
+        s.start[nb] = run;
+        let order = &s.order;
+        s.counts
+            .par_chunks_mut(nb)
+            .zip(s.block_of.par_chunks(SORT_CHUNK))
+            .enumerate()
+            .for_each(|(c, (cursor, blocks))| {
+                for (i, &b) in blocks.iter().enumerate() {
+                    let slot = &mut cursor[b as usize];
+                    order[*slot as usize].store((c * SORT_CHUNK + i) as u32, Relaxed);
+                    *slot += 1;
+                }
+            });
         Ok(())
     }
 
@@ -433,8 +464,8 @@ impl Mpm {
                 buf.fill([0.0; 4]);
                 let [ox, oy, oz] = grid.block_coords(b as usize);
                 let origin = [ox * BLOCK, oy * BLOCK, oz * BLOCK];
-                for &p in &order[start[b as usize] as usize..start[b as usize + 1] as usize] {
-                    let p = p as usize;
+                for p in &order[start[b as usize] as usize..start[b as usize + 1] as usize] {
+                    let p = p.load(Relaxed) as usize;
                     let particle = &particles[p];
                     let (base, fx) = &stencil[p];
                     let tau = materials[particle.material as usize]
