@@ -19,10 +19,38 @@ impl<const D: usize, const DD: usize> AssertSquare<D, DD> {
     pub(crate) const OK: () = assert!(DD == D * D, "DD must equal D * D");
 }
 
+/// The first-order chain rule of a function y(x) of the entries `x` whose
+/// value `y` and gradient `g` are known in closed form: y + Σᵢ gᵢ (xᵢ − x̄ᵢ),
+/// x̄ the real parts. For a first-order dual (`T::NDERIV == 1`: the forward
+/// gradient dual of a `Need::Gradient` request, num-dual's `Dual64` /
+/// `DualVec`) this is exact, and costs one scaling and one sum per entry
+/// instead of the function's own dual products; second-order scalars must not
+/// use it (it drops the curvature).
+#[inline(always)]
+fn first_order<'a, T: Real + 'a>(
+    y: f64,
+    x: impl Iterator<Item = &'a T>,
+    g: impl Iterator<Item = f64>,
+) -> T {
+    x.zip(g)
+        .fold(T::from(y), |s, (xi, gi)| s + (*xi - xi.re()) * gi)
+}
+
 /// Determinant of a 2×2 or 3×3 matrix, det F = J.
+///
+/// For a first-order dual scalar, the value and cof F from the real parts
+/// and the chain rule ∂J = cof F : ∂F ([`first_order`]).
 #[inline]
 pub fn det<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> T {
     let () = AssertDim::<D>::OK;
+    if T::NDERIV == 1 {
+        let re = f.map(|v| v.re());
+        let cof = cofactor(&re);
+        // (Beyond f64, the plain products below give the usual ±∞ / NaN.)
+        if all_finite(re.as_slice()) && all_finite(cof.as_slice()) {
+            return first_order(det(&re), f.iter(), cof.iter().copied());
+        }
+    }
     if D == 2 {
         f[(0, 0)] * f[(1, 1)] - f[(0, 1)] * f[(1, 0)]
     } else {
@@ -187,9 +215,18 @@ pub fn ddot<T: Real, const D: usize>(a: &SMatrix<T, D, D>, b: &SMatrix<T, D, D>)
         .fold(T::zero(), |s, (x, y)| s + *x * *y)
 }
 
-/// Squared Frobenius norm ‖A‖²_F = A : A.
+/// Squared Frobenius norm ‖A‖²_F = A : A (for a first-order dual scalar:
+/// the chain rule ∂‖A‖² = 2A : ∂A, [`first_order`]).
 #[inline]
 pub fn norm_squared<T: Real, const D: usize>(a: &SMatrix<T, D, D>) -> T {
+    if T::NDERIV == 1 {
+        let re = a.map(|v| v.re());
+        let y = ddot(&re, &re);
+        // A finite ‖A‖² has finite entries and a finite gradient 2A.
+        if y.is_finite() {
+            return first_order(y, a.iter(), re.iter().map(|v| 2.0 * v));
+        }
+    }
     ddot(a, a)
 }
 
@@ -507,4 +544,46 @@ pub fn tangent_from_directional<const D: usize, const DD: usize>(
         }
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix3;
+    use num_dual::{Dual2_64, Dual64};
+
+    /// F + ε E as a first-order (`Dual64`) and a second-order (`Dual2_64`)
+    /// matrix.
+    fn directional(f: &Matrix3<f64>, e: &Matrix3<f64>) -> (Matrix3<Dual64>, Matrix3<Dual2_64>) {
+        (
+            Matrix3::from_fn(|i, j| Dual64::new(f[(i, j)], e[(i, j)])),
+            Matrix3::from_fn(|i, j| Dual2_64::new(f[(i, j)], e[(i, j)], 0.0)),
+        )
+    }
+
+    #[test]
+    fn first_order_chain_rules_match_the_plain_formulas() {
+        let f = Matrix3::new(1.2, 0.3, -0.1, 0.05, 0.9, 0.2, -0.3, 0.1, 1.1);
+        let e = Matrix3::new(0.4, -1.0, 0.3, 0.2, 0.7, -0.5, 0.1, 0.6, -0.2);
+        let (d1, d2) = directional(&f, &e);
+        // det: the chain rule (Dual64) against the plain products (Dual2:
+        // second order, so it takes the generic path), and cof F : E.
+        let (a, b) = (det(&d1), det(&d2));
+        assert!((a.re - det(&f)).abs() < 1e-15 && (a.re - b.re).abs() < 1e-15);
+        assert!((a.eps - b.v1).abs() < 1e-14);
+        assert!((a.eps - ddot(&cofactor(&f), &e)).abs() < 1e-14);
+        let (a, b) = (norm_squared(&d1), norm_squared(&d2));
+        assert!((a.re - b.re).abs() < 1e-15 && (a.eps - b.v1).abs() < 1e-14);
+        assert!((a.eps - 2.0 * ddot(&f, &e)).abs() < 1e-14);
+        // Beyond f64 the plain formulas answer: ±∞ / NaN as usual, never a
+        // NaN made up by the chain rule (0 · ∞).
+        let huge = f * 1e160;
+        let (d1, _) = directional(&huge, &e);
+        assert_eq!(norm_squared(&d1).re, f64::INFINITY);
+        let (x, y) = (det(&d1).re, det(&huge));
+        assert!(
+            x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+            "{x} vs {y}"
+        );
+    }
 }
