@@ -464,7 +464,15 @@ impl Mpm {
                 buf.fill([0.0; 4]);
                 let [ox, oy, oz] = grid.block_coords(b as usize);
                 let origin = [ox * BLOCK, oy * BLOCK, oz * BLOCK];
-                for p in &order[start[b as usize] as usize..start[b as usize + 1] as usize] {
+                let list = &order[start[b as usize] as usize..start[b as usize + 1] as usize];
+                for (k, p) in list.iter().enumerate() {
+                    // The particles of a block are scattered over memory (they
+                    // keep the user's order): ask for one a few ahead.
+                    if let Some(next) = list.get(k + PREFETCH_AHEAD) {
+                        let next = next.load(Relaxed) as usize;
+                        prefetch(&particles[next]);
+                        prefetch(&stencil[next]);
+                    }
                     let p = p.load(Relaxed) as usize;
                     let particle = &particles[p];
                     let (base, fx) = &stencil[p];
@@ -646,6 +654,26 @@ impl GridGeometry {
     fn node_position(&self, ijk: [usize; 3]) -> Vector3<f64> {
         Vector3::from_fn(|a, _| self.origin[a] + ijk[a] as f64 * self.dx)
     }
+}
+
+/// How many particles ahead the P2G prefetches.
+const PREFETCH_AHEAD: usize = 4;
+
+/// Hints the CPU to load `x` into the cache (every 64-byte line of it).
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = (x as *const T).cast::<i8>();
+        for offset in (0..std::mem::size_of::<T>()).step_by(64) {
+            // SAFETY: a prefetch never faults and changes no memory; the
+            // address is inside `x`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(offset)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// (speed, wave speed) of one particle.
