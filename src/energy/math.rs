@@ -39,7 +39,7 @@ fn first_order<'a, T: Real + 'a>(
 /// Determinant of a 2×2 or 3×3 matrix, det F = J.
 ///
 /// For a first-order dual scalar, the value and cof F from the real parts
-/// and the chain rule ∂J = cof F : ∂F ([`first_order`]).
+/// and the chain rule ∂J = cof F : ∂F.
 #[inline]
 pub fn det<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> T {
     let () = AssertDim::<D>::OK;
@@ -216,7 +216,7 @@ pub fn ddot<T: Real, const D: usize>(a: &SMatrix<T, D, D>, b: &SMatrix<T, D, D>)
 }
 
 /// Squared Frobenius norm ‖A‖²_F = A : A (for a first-order dual scalar:
-/// the chain rule ∂‖A‖² = 2A : ∂A, [`first_order`]).
+/// the chain rule ∂‖A‖² = 2A : ∂A).
 #[inline]
 pub fn norm_squared<T: Real, const D: usize>(a: &SMatrix<T, D, D>) -> T {
     if T::NDERIV == 1 {
