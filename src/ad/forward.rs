@@ -10,8 +10,8 @@
 //! entries gives P = ∂ψ/∂F in one pass, and every operation is a short loop
 //! over N lanes that the compiler unrolls and vectorizes. That makes it the
 //! fastest of ergon's strategies for a gradient alone: measured on a J-only
-//! fluid ψ and a ψ-only Neo-Hookean, 3–6× the reverse sweep of the
-//! second-order tape (BENCHMARKS.md, "MPM").
+//! fluid ψ and a ψ-only Neo-Hookean, 5–6× faster than the reverse sweep of
+//! the second-order tape it replaced (BENCHMARKS.md, "MPM").
 
 use super::elementary::second_order_functions;
 use super::scalar_traits::scalar_traits;
