@@ -23,20 +23,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ergon::energies::{Corotated, NeoHookean};
-use ergon::mpm::{Condition, Grid, Liquid, Material, Mpm, ParticleMaterial, Walls};
+use ergon::mpm::{Liquid, Material, Mpm};
 use ergon::prelude::*;
 
-/// ψ = k/2 (J − 1)²: a weakly compressible fluid, written as a user would.
-struct Fluid {
-    k: f64,
-}
-
-impl EnergyDensity for Fluid {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        let j = det(f) - 1.0;
-        j * j * (0.5 * self.k)
-    }
-}
+#[path = "../tests/common/mpm_scene.rs"]
+mod mpm_scene;
+use mpm_scene::{mpm3d, WeaklyCompressible};
 
 /// ψ-only Neo-Hookean (AD gives P).
 struct UserNeoHookean {
@@ -56,31 +48,6 @@ impl EnergyDensity for UserNeoHookean {
     }
 }
 
-fn scene(material: impl ParticleMaterial + 'static, n_grid: usize) -> Mpm {
-    let dx = 1.0 / n_grid as f64;
-    let mut mpm = Mpm::new(Grid::new(Vector3::zeros(), dx, [n_grid; 3]).expect("grid"));
-    mpm.set_walls(Walls::all(Condition::Separating))
-        .expect("walls");
-    mpm.set_gravity(Vector3::new(0.0, -9.8, 0.0))
-        .expect("gravity");
-    let m = mpm.add_material(material);
-    let n = n_grid.pow(3) / 4;
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let points: Vec<_> = (0..n)
-        .map(|_| Vector3::new(uniform(), uniform(), uniform()) * 0.4 + Vector3::repeat(0.15))
-        .collect();
-    // Volume of one particle: the box over the particle count.
-    mpm.seed_points(m, &points, 0.4f64.powi(3) / n as f64, 1.0)
-        .expect("seed");
-    mpm
-}
-
 fn lame() -> Lame {
     Lame::from_young_poisson(400.0, 0.2).expect("valid")
 }
@@ -90,29 +57,39 @@ fn bench(c: &mut Criterion) {
     let scenes: [(&str, Make, f64); 5] = [
         (
             "fluid_8k",
-            || scene(Material::new(Fluid { k: 400.0 }, Liquid).expect("m"), 32),
+            || {
+                mpm3d(
+                    Material::new(WeaklyCompressible { k: 400.0 }, Liquid).expect("m"),
+                    32,
+                )
+            },
             4e-4,
         ),
         (
             "fluid_64k",
-            || scene(Material::new(Fluid { k: 400.0 }, Liquid).expect("m"), 64),
+            || {
+                mpm3d(
+                    Material::new(WeaklyCompressible { k: 400.0 }, Liquid).expect("m"),
+                    64,
+                )
+            },
             2e-4,
         ),
         (
             "corotated_8k",
-            || scene(Material::elastic(Corotated::new(lame())).expect("m"), 32),
+            || mpm3d(Material::elastic(Corotated::new(lame())).expect("m"), 32),
             4e-4,
         ),
         (
             "neo_hookean_8k",
-            || scene(Material::elastic(NeoHookean::new(lame())).expect("m"), 32),
+            || mpm3d(Material::elastic(NeoHookean::new(lame())).expect("m"), 32),
             4e-4,
         ),
         (
             "psi_only_neo_hookean_8k",
             || {
                 let l = lame();
-                scene(
+                mpm3d(
                     Material::elastic(UserNeoHookean {
                         mu: l.mu,
                         lambda: l.lambda,

@@ -65,14 +65,18 @@ impl EnergyDensity for LinearElastic {
 
 /// The closed forms behind `evaluate`.
 impl LinearElastic {
+    /// P without the overflow guard (the callers apply it with ψ).
+    fn stress_unguarded<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+        let eps = cauchy_strain(f);
+        eps * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * eps.trace())
+    }
+
     /// ψ and P (+∞ with P = 0 where either leaves f64).
     fn closed_psi_stress<const D: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>) {
-        let eps = cauchy_strain(f);
-        let mut p =
-            eps * (2.0 * self.lame.mu) + SMatrix::identity() * (self.lame.lambda * eps.trace());
+        let mut p = self.stress_unguarded(f);
         let psi =
             overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
         (psi, p)
@@ -84,10 +88,7 @@ impl LinearElastic {
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let (mut p, mut a) = (
-            self.closed_psi_stress(f).1,
-            self.constant_tangent::<D, DD>(),
-        );
+        let (mut p, mut a) = (self.stress_unguarded(f), self.constant_tangent::<D, DD>());
         let psi = overflow_to_inadmissible(
             self.psi(f),
             &mut [p.as_mut_slice(), a.as_mut_slice()],

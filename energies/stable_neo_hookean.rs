@@ -117,15 +117,20 @@ impl EnergyDensity for StableNeoHookean {
 
 /// The closed forms behind `evaluate`.
 impl StableNeoHookean {
+    /// P without the overflow guard (the callers apply it with ψ).
+    fn stress_unguarded<const D: usize>(&self, f: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+        let (mu, lambda) = self.parameters(D);
+        let i1 = first_invariant(f);
+        let dj = det(f) - Self::alpha(D, mu, lambda);
+        f * (mu * (1.0 - 1.0 / (i1 + 1.0))) + cofactor(f) * (lambda * dj)
+    }
+
     /// ψ and P (+∞ with P = 0 where either leaves f64).
     fn closed_psi_stress<const D: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>) {
-        let (mu, lambda) = self.parameters(D);
-        let i1 = first_invariant(f);
-        let dj = det(f) - Self::alpha(D, mu, lambda);
-        let mut p = f * (mu * (1.0 - 1.0 / (i1 + 1.0))) + cofactor(f) * (lambda * dj);
+        let mut p = self.stress_unguarded(f);
         let psi =
             overflow_to_inadmissible(self.psi(f), &mut [p.as_mut_slice()], || finite_entries(f));
         (psi, p)
@@ -138,7 +143,7 @@ impl StableNeoHookean {
         f: &SMatrix<f64, D, D>,
     ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
         let (mut p, mut a): (_, SMatrix<f64, DD, DD>) =
-            (self.closed_psi_stress(f).1, self.tangent_unguarded(f));
+            (self.stress_unguarded(f), self.tangent_unguarded(f));
         let psi = overflow_to_inadmissible(
             self.psi(f),
             &mut [p.as_mut_slice(), a.as_mut_slice()],

@@ -533,41 +533,17 @@ fn snow_clamps_singular_values_and_keeps_the_total_volume() {
     assert!(Snow::new(1.5, 0.01, 10.0).is_err() && Snow::new(0.1, 0.01, f64::NAN).is_err());
 }
 
-/// ψ = k/2 (J − 1)²: a weakly compressible fluid, no shear stiffness.
-struct WeaklyCompressible {
-    k: f64,
-}
-
-impl EnergyDensity for WeaklyCompressible {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        let j = det(f) - 1.0;
-        j * j * (0.5 * self.k)
-    }
-}
+#[path = "common/mpm_scene.rs"]
+mod mpm_scene;
+use mpm_scene::{mpm3d, WeaklyCompressible};
 
 /// The fluid of `benches/mpm.rs` on a 16³ grid: a block of 1,024
 /// particles collapsing under gravity between separating walls.
 fn dam_break(plasticity: impl Plasticity + 'static) -> Mpm {
-    let n_grid = 16;
-    let dx = 1.0 / n_grid as f64;
-    let mut mpm = Mpm::new(Grid::new(Vector3::zeros(), dx, [n_grid; 3]).unwrap());
-    mpm.set_walls(Walls::all(Condition::Separating)).unwrap();
-    mpm.set_gravity(Vector3::new(0.0, -9.8, 0.0)).unwrap();
-    let m = mpm.add_material(Material::new(WeaklyCompressible { k: 400.0 }, plasticity).unwrap());
-    let n = n_grid.pow(3) / 4;
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let points: Vec<_> = (0..n)
-        .map(|_| Vector3::new(uniform(), uniform(), uniform()) * 0.4 + Vector3::repeat(0.15))
-        .collect();
-    mpm.seed_points(m, &points, 0.4f64.powi(3) / n as f64, 1.0)
-        .unwrap();
-    mpm
+    mpm3d(
+        Material::new(WeaklyCompressible { k: 400.0 }, plasticity).unwrap(),
+        16,
+    )
 }
 
 #[test]

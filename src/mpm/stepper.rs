@@ -359,6 +359,8 @@ impl Mpm {
     }
 
     /// Stencils of every particle and the counting sort by block.
+    // The four phases stay out of line (one call each per step), so that
+    // profiles attribute the step's cost to them.
     #[inline(never)]
     fn sort(&mut self) -> Result<()> {
         let grid = &self.grid;

@@ -71,7 +71,7 @@ pub(crate) fn scatter(
 
 /// The body of [`scatter`], compiled into each of its builds.
 #[inline(always)]
-pub(crate) fn scatter_kernel(
+fn scatter_kernel(
     buf: &mut [Node; HALO3],
     local: [usize; 3],
     fx: &Vector3<f64>,
@@ -152,11 +152,7 @@ pub(crate) fn gather(
 /// lanes (the mass lane too: returned whole, the four lanes stay one
 /// vector in the AVX2 build).
 #[inline(always)]
-pub(crate) fn gather_kernel(
-    nodes: &[Node],
-    index: [[usize; 3]; 3],
-    w: &[[f64; 3]; 3],
-) -> [Node; 4] {
+fn gather_kernel(nodes: &[Node], index: [[usize; 3]; 3], w: &[[f64; 3]; 3]) -> [Node; 4] {
     // Lanes 1..4 of a node are its velocity (lane 0, the mass, rides along
     // unused). v = Σ wᵢ vᵢ, and s[a] = Σ wᵢ vᵢ iₐ: then Σ wᵢ vᵢ (i − fx)ₐ =
     // s[a] − fxₐ v.
@@ -193,10 +189,10 @@ pub(crate) fn gather_kernel(
 /// are one 256-bit register there, against two on the x86-64 baseline
 /// (SSE2) that a default build targets. Checked once per process, then a
 /// cached load. AVX2 without FMA: no operation is fused, so both builds
-/// round alike and give the same bits (tests/mpm.rs compares them).
+/// round alike and give the same bits (the tests below compare them).
 #[cfg(target_arch = "x86_64")]
 #[inline]
-pub(crate) fn avx2() -> bool {
+fn avx2() -> bool {
     std::arch::is_x86_feature_detected!("avx2")
 }
 
