@@ -16,6 +16,14 @@
 //! reordered sum, and, chunked in fixed ranges, is bit-identical for any
 //! thread count.
 //!
+//! Each block is stored row by row, so its part of column J's three
+//! entries is three row vectors scaled by x's entries: on CPUs with AVX2
+//! one 256-bit register per row (a runtime check picks that build; without
+//! FMA it rounds as the baseline build does and gives the same bits). On
+//! the 48k-tet benchmark cube's Hessian (26k unknowns, 1.1 M nonzeros) a
+//! product took 590 µs with column-major blocks, 360 µs row by row and
+//! 283 µs with AVX2, one thread (BENCHMARKS.md, session 8).
+//!
 //! The pattern is analyzed once ([`BlockCsc3::update`] compares it with the
 //! last one) and the values are refilled in place on every update.
 
@@ -31,12 +39,12 @@ const CHUNK: usize = 1024;
 /// last cut at `nb`), whose blocks are `blocks`: halves by `rayon::join`
 /// until one chunk is left, so no work list is allocated and the split is
 /// the same for any thread count (the chunks' slices are disjoint anyway).
-fn split_fill<F: Fn(usize, usize, &mut [[f64; 9]]) + Sync>(
+fn split_fill<F: Fn(usize, usize, &mut [f64]) + Sync>(
     c0: usize,
     c1: usize,
     nb: usize,
     bptr: &[usize],
-    blocks: &mut [[f64; 9]],
+    blocks: &mut [f64],
     fill: &F,
 ) {
     let column = |c: usize| (c * CHUNK).min(nb);
@@ -47,7 +55,7 @@ fn split_fill<F: Fn(usize, usize, &mut [[f64; 9]]) + Sync>(
         return;
     }
     let mid = (c0 + c1) / 2;
-    let (left, right) = blocks.split_at_mut(bptr[column(mid)] - bptr[column(c0)]);
+    let (left, right) = blocks.split_at_mut(9 * (bptr[column(mid)] - bptr[column(c0)]));
     rayon::join(
         || split_fill(c0, mid, nb, bptr, left, fill),
         || split_fill(mid, c1, nb, bptr, right, fill),
@@ -65,8 +73,12 @@ pub struct BlockCsc3 {
     col_ptr: Vec<usize>,
     /// The block row of each block, ascending within a block column.
     row_idx: Vec<u32>,
-    /// Each block column-major: `val[k][r + 3 c] = A[3 I + r, 3 J + c]`.
-    val: Vec<[f64; 9]>,
+    /// Block k row-major at `val[9 k..9 k + 9]`: `val[9 k + 3 r + c] =
+    /// A[3 I + r, 3 J + c]`, so the block's contribution to the three
+    /// entries of column J is three row vectors times x's entries. One
+    /// padding zero follows the last block: the AVX2 product reads each
+    /// row as four lanes.
+    val: Vec<f64>,
 }
 
 impl BlockCsc3 {
@@ -94,11 +106,11 @@ impl BlockCsc3 {
         let nb = self.n.div_ceil(3);
         let (n, bptr, brow) = (self.n, self.col_ptr.as_slice(), self.row_idx.as_slice());
         // One chunk of block columns: its blocks are `blocks`.
-        let fill = |lo: usize, hi: usize, blocks: &mut [[f64; 9]]| {
+        let fill = |lo: usize, hi: usize, blocks: &mut [f64]| {
             let base = bptr[lo];
             for jb in lo..hi {
                 let slots = bptr[jb] - base..bptr[jb + 1] - base;
-                blocks[slots.clone()].fill([0.0; 9]);
+                blocks[9 * slots.start..9 * slots.end].fill(0.0);
                 for c in 0..3.min(n - 3 * jb) {
                     let j = 3 * jb + c;
                     let mut k = slots.start;
@@ -107,7 +119,7 @@ impl BlockCsc3 {
                         while brow[base + k] != ib {
                             k += 1;
                         }
-                        blocks[k][row_idx[p] % 3 + 3 * c] = val[p];
+                        blocks[9 * k + 3 * (row_idx[p] % 3) + c] = val[p];
                     }
                 }
             }
@@ -139,7 +151,8 @@ impl BlockCsc3 {
             self.row_idx.extend_from_slice(&rows);
             self.col_ptr.push(self.row_idx.len());
         }
-        self.val.resize(self.row_idx.len(), [0.0; 9]);
+        self.val.clear();
+        self.val.resize(9 * self.row_idx.len() + 1, 0.0);
         Some(())
     }
 
@@ -149,39 +162,72 @@ impl BlockCsc3 {
     /// sums of pᵀq are taken over fixed chunks of `3 · 1024` rows (one per
     /// entry of `partial`, which must have `n.div_ceil(3072)` of them) and
     /// added in order: deterministic for any thread count.
+    ///
+    /// On x86-64 CPUs with AVX2 a block's three columns are one 256-bit
+    /// register (the fourth lane is discarded); AVX2 without FMA rounds
+    /// every operation as the baseline build does, so both give the same
+    /// bits (tested).
     pub fn mat_vec_dot(&self, p: &[f64], q: &mut [f64], partial: &mut [[f64; 2]]) -> f64 {
         let n = self.n;
         assert!(p.len() == n && q.len() == n && partial.len() == n.div_ceil(3 * CHUNK));
-        let (bptr, brow, bval) = (&self.col_ptr, &self.row_idx, &self.val);
         q.par_chunks_mut(3 * CHUNK)
             .zip(partial.par_iter_mut())
             .enumerate()
-            .for_each(|(c, (chunk, part))| {
-                let mut dot = 0.0;
-                for (jj, qs) in chunk.chunks_mut(3).enumerate() {
-                    let jb = c * CHUNK + jj;
-                    let mut acc = [0.0f64; 3];
-                    for k in bptr[jb]..bptr[jb + 1] {
-                        let (b, i0) = (&bval[k], 3 * brow[k] as usize);
-                        let x = if i0 + 3 <= n {
-                            [p[i0], p[i0 + 1], p[i0 + 2]]
-                        } else {
-                            // The last block row, cut short by n.
-                            std::array::from_fn(|r| p.get(i0 + r).copied().unwrap_or(0.0))
-                        };
-                        for (cc, acc) in acc.iter_mut().enumerate() {
-                            // One add on the accumulator's chain per block.
-                            *acc += b[3 * cc] * x[0] + b[3 * cc + 1] * x[1] + b[3 * cc + 2] * x[2];
-                        }
-                    }
-                    for (cc, qj) in qs.iter_mut().enumerate() {
-                        *qj = acc[cc];
-                        dot += acc[cc] * p[3 * jb + cc];
-                    }
-                }
-                part[0] = dot;
-            });
+            .for_each(|(c, (chunk, part))| part[0] = self.chunk_product(c, p, chunk));
         partial.iter().map(|p| p[0]).sum()
+    }
+
+    /// The rows of chunk `c` of q = A p (`chunk`), and their part of pᵀq:
+    /// the AVX2 build where the CPU has it (a cached check), else the
+    /// baseline one.
+    fn chunk_product(&self, c: usize, p: &[f64], chunk: &mut [f64]) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: checked at run time that this CPU has AVX2.
+            return unsafe { self.chunk_product_avx2(c, p, chunk) };
+        }
+        self.chunk_product_lanes::<3>(c, p, chunk)
+    }
+
+    /// [`Self::chunk_product_lanes`] with four lanes, compiled with AVX2
+    /// enabled.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn chunk_product_avx2(&self, c: usize, p: &[f64], chunk: &mut [f64]) -> f64 {
+        self.chunk_product_lanes::<4>(c, p, chunk)
+    }
+
+    /// [`Self::chunk_product`], each block row read as `L` lanes: 3, or 4 (the fourth a
+    /// neighbour's value, computed and dropped) where a 256-bit register
+    /// holds them. Lanes 0–2 are the same operations either way.
+    #[inline(always)]
+    fn chunk_product_lanes<const L: usize>(&self, c: usize, p: &[f64], chunk: &mut [f64]) -> f64 {
+        let n = self.n;
+        let (bptr, brow, bval) = (&self.col_ptr, &self.row_idx, &self.val);
+        let mut dot = 0.0;
+        for (jj, qs) in chunk.chunks_mut(3).enumerate() {
+            let jb = c * CHUNK + jj;
+            let mut acc = [0.0f64; L];
+            for k in bptr[jb]..bptr[jb + 1] {
+                let i0 = 3 * brow[k] as usize;
+                let x = if i0 + 3 <= n {
+                    [p[i0], p[i0 + 1], p[i0 + 2]]
+                } else {
+                    // The last block row, cut short by n.
+                    std::array::from_fn(|r| p.get(i0 + r).copied().unwrap_or(0.0))
+                };
+                let b = &bval[9 * k..9 * k + 6 + L];
+                for (l, acc) in acc.iter_mut().enumerate() {
+                    // One add on the accumulator's chain per block.
+                    *acc += b[l] * x[0] + b[3 + l] * x[1] + b[6 + l] * x[2];
+                }
+            }
+            for (cc, qj) in qs.iter_mut().enumerate() {
+                *qj = acc[cc];
+                dot += acc[cc] * p[3 * jb + cc];
+            }
+        }
+        dot
     }
 }
 
@@ -255,6 +301,36 @@ mod tests {
                 assert_eq!(again, y);
                 let expected: f64 = y_scalar.iter().zip(&x).map(|(y, x)| y * x).sum();
                 assert!((dot - expected).abs() <= 1e-12 * expected.abs().max(1.0));
+            }
+        }
+    }
+
+    /// The AVX2 build of the product (four lanes, the fourth dropped) and
+    /// the baseline one (three lanes) give the same bits, including the
+    /// last block row cut short by n.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_product_has_the_baseline_bits() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        }
+        for (n, seed) in [(1, 11), (5, 12), (301, 13), (3 * 3072 + 1, 14)] {
+            let a = random_symmetric(n, seed);
+            let mut b = BlockCsc3::new();
+            b.update(a.as_ref()).unwrap();
+            let x: Vec<f64> = (0..n)
+                .map(|i| ((i * 13) % 17) as f64 * 0.37 - 2.9)
+                .collect();
+            for (c, _) in x.chunks(3 * CHUNK).enumerate() {
+                let len = (n - c * 3 * CHUNK).min(3 * CHUNK);
+                let (mut narrow, mut wide) = (vec![0.0; len], vec![0.0; len]);
+                let d3 = b.chunk_product_lanes::<3>(c, &x, &mut narrow);
+                // SAFETY: AVX2 checked above.
+                let d4 = unsafe { b.chunk_product_avx2(c, &x, &mut wide) };
+                assert_eq!(d3.to_bits(), d4.to_bits(), "n = {n}, chunk {c}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&narrow), bits(&wide), "n = {n}, chunk {c}");
             }
         }
     }
