@@ -21,8 +21,9 @@
 //! one 256-bit register per row (a runtime check picks that build; without
 //! FMA it rounds as the baseline build does and gives the same bits). On
 //! the 48k-tet benchmark cube's Hessian (26k unknowns, 1.1 M nonzeros) a
-//! product took 590 µs with column-major blocks, 360 µs row by row and
-//! 283 µs with AVX2, one thread (BENCHMARKS.md, session 8).
+//! product took 590 µs with column-major blocks, 295 µs row by row (the
+//! baseline build) and 227 µs with AVX2, one thread (BENCHMARKS.md,
+//! session 8).
 //!
 //! The pattern is analyzed once ([`BlockCsc3::update`] compares it with the
 //! last one) and the values are refilled in place on every update.
@@ -186,48 +187,102 @@ impl BlockCsc3 {
             // SAFETY: checked at run time that this CPU has AVX2.
             return unsafe { self.chunk_product_avx2(c, p, chunk) };
         }
-        self.chunk_product_lanes::<3>(c, p, chunk)
+        self.chunk_product_baseline(c, p, chunk)
     }
 
-    /// [`Self::chunk_product_lanes`] with four lanes, compiled with AVX2
-    /// enabled.
+    /// [`Self::chunk_product_baseline`] with each block row one 256-bit
+    /// register (its fourth lane the next value in memory, computed and
+    /// dropped): the same multiplications and additions on lanes 0–2, in
+    /// the same order, without FMA, so the same bits.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn chunk_product_avx2(&self, c: usize, p: &[f64], chunk: &mut [f64]) -> f64 {
-        self.chunk_product_lanes::<4>(c, p, chunk)
-    }
-
-    /// [`Self::chunk_product`], each block row read as `L` lanes: 3, or 4 (the fourth a
-    /// neighbour's value, computed and dropped) where a 256-bit register
-    /// holds them. Lanes 0–2 are the same operations either way.
-    #[inline(always)]
-    fn chunk_product_lanes<const L: usize>(&self, c: usize, p: &[f64], chunk: &mut [f64]) -> f64 {
-        let n = self.n;
-        let (bptr, brow, bval) = (&self.col_ptr, &self.row_idx, &self.val);
+        use std::arch::x86_64::*;
         let mut dot = 0.0;
         for (jj, qs) in chunk.chunks_mut(3).enumerate() {
             let jb = c * CHUNK + jj;
-            let mut acc = [0.0f64; L];
-            for k in bptr[jb]..bptr[jb + 1] {
-                let i0 = 3 * brow[k] as usize;
-                let x = if i0 + 3 <= n {
-                    [p[i0], p[i0 + 1], p[i0 + 2]]
-                } else {
-                    // The last block row, cut short by n.
-                    std::array::from_fn(|r| p.get(i0 + r).copied().unwrap_or(0.0))
+            let (lo, hi) = (self.col_ptr[jb], self.col_ptr[jb + 1]);
+            // The column's blocks, and the padding value after them.
+            let vals = &self.val[9 * lo..9 * hi + 1];
+            let rows = &self.row_idx[lo..hi];
+            // Block t's three rows times x's entries, summed.
+            let block = |t: usize| {
+                let ib: u32 = rows[t];
+                let x = block_of(p, 3 * ib as usize);
+                // SAFETY: rows 0, 1, 2 of block t start at 9t, 9t + 3 and
+                // 9t + 6, and each load reads 4 values: the last one ends
+                // at 9t + 9 < vals.len() = 9 (hi − lo) + 1, as t < hi − lo
+                // (`rows[t]` above checked it).
+                let (r0, r1, r2) = unsafe {
+                    let b = vals.as_ptr().add(9 * t);
+                    (
+                        _mm256_loadu_pd(b),
+                        _mm256_loadu_pd(b.add(3)),
+                        _mm256_loadu_pd(b.add(6)),
+                    )
                 };
-                let b = &bval[9 * k..9 * k + 6 + L];
-                for (l, acc) in acc.iter_mut().enumerate() {
-                    // One add on the accumulator's chain per block.
-                    *acc += b[l] * x[0] + b[3 + l] * x[1] + b[6 + l] * x[2];
+                _mm256_add_pd(
+                    _mm256_add_pd(
+                        _mm256_mul_pd(r0, _mm256_set1_pd(x[0])),
+                        _mm256_mul_pd(r1, _mm256_set1_pd(x[1])),
+                    ),
+                    _mm256_mul_pd(r2, _mm256_set1_pd(x[2])),
+                )
+            };
+            // One add on the accumulator's chain per block.
+            let acc =
+                (0..rows.len()).fold(_mm256_setzero_pd(), |acc, t| _mm256_add_pd(acc, block(t)));
+            let mut lanes = [0.0; 4];
+            // SAFETY: stores 4 values into `lanes`.
+            unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), acc) };
+            for (cc, qj) in qs.iter_mut().enumerate() {
+                *qj = lanes[cc];
+                dot += *qj * p[3 * jb + cc];
+            }
+        }
+        dot
+    }
+
+    /// [`Self::chunk_product`] on the x86-64 baseline (and elsewhere).
+    fn chunk_product_baseline(&self, c: usize, p: &[f64], chunk: &mut [f64]) -> f64 {
+        let mut dot = 0.0;
+        for (jj, qs) in chunk.chunks_mut(3).enumerate() {
+            let jb = c * CHUNK + jj;
+            let (lo, hi) = (self.col_ptr[jb], self.col_ptr[jb + 1]);
+            let vals = &self.val[9 * lo..9 * hi];
+            let rows = &self.row_idx[lo..hi];
+            let block = |t: usize| {
+                let x = block_of(p, 3 * rows[t] as usize);
+                let b = &vals[9 * t..9 * t + 9];
+                let mut sum = [0.0; 3];
+                for (l, s) in sum.iter_mut().enumerate() {
+                    *s = b[l] * x[0] + b[3 + l] * x[1] + b[6 + l] * x[2];
+                }
+                sum
+            };
+            // One add on the accumulator's chain per block.
+            let mut acc = [0.0f64; 3];
+            for t in 0..rows.len() {
+                for (a, s) in acc.iter_mut().zip(block(t)) {
+                    *a += s;
                 }
             }
             for (cc, qj) in qs.iter_mut().enumerate() {
                 *qj = acc[cc];
-                dot += acc[cc] * p[3 * jb + cc];
+                dot += *qj * p[3 * jb + cc];
             }
         }
         dot
+    }
+}
+
+/// p[i0], p[i0 + 1], p[i0 + 2], zero past the end (the last block row,
+/// cut short by n).
+#[inline(always)]
+fn block_of(p: &[f64], i0: usize) -> [f64; 3] {
+    match p.get(i0..i0 + 3) {
+        Some(x) => [x[0], x[1], x[2]],
+        None => std::array::from_fn(|r| p.get(i0 + r).copied().unwrap_or(0.0)),
     }
 }
 
@@ -305,8 +360,8 @@ mod tests {
         }
     }
 
-    /// The AVX2 build of the product (four lanes, the fourth dropped) and
-    /// the baseline one (three lanes) give the same bits, including the
+    /// The AVX2 product (four lanes, the fourth dropped) and the baseline
+    /// one (three lanes) give the same bits, including the
     /// last block row cut short by n.
     #[cfg(target_arch = "x86_64")]
     #[test]
@@ -325,7 +380,7 @@ mod tests {
             for (c, _) in x.chunks(3 * CHUNK).enumerate() {
                 let len = (n - c * 3 * CHUNK).min(3 * CHUNK);
                 let (mut narrow, mut wide) = (vec![0.0; len], vec![0.0; len]);
-                let d3 = b.chunk_product_lanes::<3>(c, &x, &mut narrow);
+                let d3 = b.chunk_product_baseline(c, &x, &mut narrow);
                 // SAFETY: AVX2 checked above.
                 let d4 = unsafe { b.chunk_product_avx2(c, &x, &mut wide) };
                 assert_eq!(d3.to_bits(), d4.to_bits(), "n = {n}, chunk {c}");
