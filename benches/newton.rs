@@ -1,6 +1,8 @@
 //! One Newton step of implicit Euler on a Neo-Hookean tet grid: assembly
 //! (projected Hessian + mass diagonal) + sparse Cholesky factorization
-//! (symbolic analysis reused) + solve; PCG for comparison; 1 vs 2 threads.
+//! (symbolic analysis reused) + solve; PCG for comparison, and the product
+//! with A that each CG iteration makes (`pcg product`,
+//! `BlockCsc3::mat_vec_dot`); 1 vs 2 threads.
 //!
 //! `cargo bench --bench newton` (`ERGON_BENCH_SIZES=10,20`, default 10,20).
 //! Same problem as `benches/assembly.rs`, h = 1/30 s, density 1000.
@@ -38,6 +40,7 @@ use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrate::vbd::{InitialGuess, Vbd, VbdSettings};
 use ergon::integrator::Integrator;
+use ergon::linalg::block_csc::BlockCsc3;
 use ergon::linear_solver::{Auto, Cholesky, LinearSolver, Pcg};
 use ergon::mesh::tet_box;
 use ergon::newton::{Newton, NewtonSettings, ProjectionPolicy};
@@ -152,6 +155,15 @@ fn bench(c: &mut Criterion) {
                         pcg.solve(asm.hessian(), &rhs, &mut d).unwrap()
                     })
                 })
+            });
+            // The product CG makes once per iteration, on PCG's 3×3-block
+            // copy of this Hessian.
+            let mut blocks = BlockCsc3::new();
+            blocks.update(asm.hessian()).unwrap();
+            let mut q = vec![0.0; m];
+            let mut partial = vec![[0.0; 2]; m.div_ceil(3 * 1024)];
+            group.bench_function(id("pcg product"), |b| {
+                b.iter(|| pool.install(|| blocks.mat_vec_dot(&rhs, &mut q, &mut partial)))
             });
         }
     }
