@@ -2,8 +2,9 @@
 //! largest stable explicit step, and simulated seconds per wall second.
 //!
 //! `cargo bench --bench integrators` (block of n³ cubes × 6 tets, n from
-//! `ERGON_BENCH_N`, default 20 = 48 000 tets; Y = 10⁵ Pa, ν = 0.4,
-//! ρ = 1000 kg/m³, clamped at x = 0, gravity).
+//! `ERGON_BENCH_N`, default 20 = 48 000 tets, 4 under `cargo test
+//! --benches`; Y = 10⁵ Pa, ν = 0.4, ρ = 1000 kg/m³, clamped at x = 0,
+//! gravity).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use ergon::constraint::EnergyConstraint;
@@ -18,11 +19,15 @@ use ergon::xpbd::Xpbd;
 use ergon::System;
 use std::time::{Duration, Instant};
 
+/// `ERGON_BENCH_N`, by default 20 under `cargo bench` and 4 under `cargo
+/// test --benches` (which runs every bench once, without `--bench`, and
+/// should stay short).
 fn n() -> usize {
+    let full_run = std::env::args().any(|a| a == "--bench");
     std::env::var("ERGON_BENCH_N")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(20)
+        .unwrap_or(if full_run { 20 } else { 4 })
 }
 
 fn material() -> NeoHookean {

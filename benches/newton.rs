@@ -4,7 +4,8 @@
 //! with A that each CG iteration makes (`pcg product`,
 //! `BlockCsc3::mat_vec_dot`); 1 vs 2 threads.
 //!
-//! `cargo bench --bench newton` (`ERGON_BENCH_SIZES=10,20`, default 10,20).
+//! `cargo bench --bench newton` (`ERGON_BENCH_SIZES`, default 10,20; every
+//! default size is 4 under `cargo test --benches`, which runs each bench once).
 //! Same problem as `benches/assembly.rs`, h = 1/30 s, density 1000.
 //!
 //! Group `implicit_step`: whole implicit Euler steps of the issue-11 cube
@@ -71,11 +72,18 @@ fn problem(n: usize) -> System {
     sys
 }
 
+/// `true` under `cargo bench`; `cargo test --benches` runs every bench
+/// once, without `--bench`, and the defaults below then pick a 4³ cube so
+/// that the test run stays short.
+fn full_run() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
+
 fn sizes() -> Vec<usize> {
     std::env::var("ERGON_BENCH_SIZES")
         .ok()
         .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect())
-        .unwrap_or_else(|| vec![10, 20])
+        .unwrap_or_else(|| if full_run() { vec![10, 20] } else { vec![4] })
 }
 
 /// Assembles the incremental-potential Hessian (M/h² + projected ∇²W) and
@@ -257,7 +265,8 @@ fn bench_step(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(5));
     let h = 1.0 / 60.0;
     let materials = list("ERGON_STEP_MATERIALS", "neo_hookean");
-    for (n, material) in list("ERGON_STEP_SIZES", "20").iter().flat_map(|n| {
+    let size = if full_run() { "20" } else { "4" };
+    for (n, material) in list("ERGON_STEP_SIZES", size).iter().flat_map(|n| {
         materials
             .iter()
             .map(move |m| (n.parse::<usize>().unwrap(), m))
@@ -344,10 +353,8 @@ fn bench_vbd(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(3));
     let h = 1.0 / 60.0;
-    // `cargo test --benches` runs every bench once: there, a small cube and
-    // one setting keep the test run short.
-    let bench = std::env::args().any(|a| a == "--bench");
-    let pick = |full: &'static str, test: &'static str| if bench { full } else { test };
+    // Under `cargo test --benches`, a small cube and one setting.
+    let pick = |full: &'static str, test: &'static str| if full_run() { full } else { test };
     for n in list("ERGON_VBD_SIZES", pick("20", "4")) {
         let n: usize = n.parse().unwrap();
         let tets = 6 * n * n * n;
