@@ -1,9 +1,15 @@
 //! Line plots of per-step diagnostics (energy, Newton iterations) as PNG,
-//! with plotters. Text needs a TrueType font: DejaVu Sans from the system
-//! (Debian package `fonts-dejavu-core`); without it the plots have no text.
+//! drawn by plotters into an RGB buffer and encoded with `png` (ergon's own
+//! PNG dependency: plotters' encoder would bring in the `image` crate).
+//! Text needs a TrueType font: DejaVu Sans from the system (Debian package
+//! `fonts-dejavu-core`); without it the plots have no text.
 
 use plotters::prelude::*;
+use std::io::BufWriter;
 use std::path::Path;
+
+/// Plot size in pixels.
+const SIZE: (u32, u32) = (640, 400);
 
 const FONT_PATHS: [&str; 3] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
@@ -51,7 +57,39 @@ pub fn plot_series(
         return Err("nothing to plot".into());
     }
     let pad = ((y1 - y0) * 0.05).max(1e-12);
-    let root = BitMapBackend::new(path, (640, 400)).into_drawing_area();
+    let mut rgb = vec![0u8; 3 * (SIZE.0 * SIZE.1) as usize];
+    draw(
+        &mut rgb,
+        title,
+        x_label,
+        series,
+        text,
+        (x0, x1),
+        (y0 - pad, y1 + pad),
+    )?;
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut encoder = png::Encoder::new(BufWriter::new(file), SIZE.0, SIZE.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let png_err = |e: png::EncodingError| format!("{}: {e}", path.display());
+    encoder
+        .write_header()
+        .map_err(png_err)?
+        .write_image_data(&rgb)
+        .map_err(png_err)
+}
+
+/// Draws the plot into `rgb` (8-bit RGB, `SIZE`).
+fn draw(
+    rgb: &mut [u8],
+    title: &str,
+    x_label: &str,
+    series: &[(&str, Vec<(f64, f64)>)],
+    text: bool,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<(), String> {
+    let root = BitMapBackend::with_buffer(rgb, SIZE).into_drawing_area();
     let err = |e: DrawingAreaErrorKind<_>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
     let mut builder = ChartBuilder::on(&root);
@@ -63,7 +101,7 @@ pub fn plot_series(
             .y_label_area_size(70);
     }
     let mut chart = builder
-        .build_cartesian_2d(x0..x1.max(x0 + 1e-12), (y0 - pad)..(y1 + pad))
+        .build_cartesian_2d(x0..x1.max(x0 + 1e-12), y0..y1)
         .map_err(err)?;
     if text {
         chart
