@@ -61,7 +61,10 @@ impl EnergyDensity for NeoHookean {
             }
             Need::Hessian(projection) => {
                 let e = self.closed_psi_stress_tangent::<D, DD>(f);
-                if projection == Projection::None || !e.value.is_finite() {
+                if projection == Projection::None
+                    || !e.value.is_finite()
+                    || self.clears_floor(f, e.hessian.as_slice(), projection.floor())
+                {
                     return e;
                 }
                 Evaluation {
@@ -148,6 +151,57 @@ impl NeoHookean {
             || finite_entries(f),
         );
         e
+    }
+
+    /// `true` when every eigenvalue of the tangent `a` at `f` (3D,
+    /// admissible) is at least `floor` plus a relative margin, shown from
+    /// bounds on FᵀF's eigenvalues σᵢ² instead of the σᵢ themselves. With
+    /// c = μ − λ ln J, μ' = μ − floor − margin and λ ≥ 0 (see
+    /// [`Self::closed_projection`] for the eigenvalues):
+    /// - the rotation (c > 0) or shear (c < 0) modes μ ∓ c/(σᵢσⱼ) clear the
+    ///   floor iff |c|/(σᵢσⱼ) ≤ μ' for every pair, i.e. σ_max ≤ μ' J/|c|;
+    /// - the other pair modes are ≥ μ; the scaling block diag(μ + c/σᵢ²) +
+    ///   λ (1/σ)(1/σ)ᵀ is ≥ μ for c ≥ 0, and for c < 0 clears the floor if
+    ///   σ_min² ≥ |c|/μ' (sufficient, not necessary).
+    ///
+    /// Both are eigenvalue bounds of the symmetric 3 × 3 FᵀF, tested by
+    /// Sylvester's criterion ([`eigenvalues_within3`]): no SVD, no trigonometry.
+    /// The margin, 10⁻⁸ of a bound on the tangent's spectral radius (its
+    /// largest absolute row sum), is ten times the generic early-out test's,
+    /// so `true` here implies that test's `true`: the tangent it returns
+    /// unchanged is the one [`project_isotropic`] would have returned.
+    /// `false` leaves the decision to that test.
+    fn clears_floor<const D: usize>(&self, f: &SMatrix<f64, D, D>, a: &[f64], floor: f64) -> bool {
+        let Lame { mu, lambda, .. } = self.lame;
+        if D != 3 || lambda < 0.0 {
+            return false;
+        }
+        let f = Matrix3::from_column_slice(f.as_slice());
+        let j = f.determinant();
+        if !(j.is_normal() && j > 0.0) {
+            return false;
+        }
+        let radius = a
+            .chunks_exact(9)
+            .map(|column| column.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let mu_floor = mu - floor - 1e-8 * radius;
+        let c = mu - lambda * j.ln();
+        if !(mu_floor > 0.0 && radius.is_finite()) {
+            return false;
+        }
+        let hi = if c == 0.0 {
+            f64::INFINITY
+        } else {
+            let s = mu_floor * j / c.abs();
+            s * s
+        };
+        let lo = if c < 0.0 {
+            -c / mu_floor
+        } else {
+            f64::NEG_INFINITY
+        };
+        eigenvalues_within3(&(f.transpose() * f), lo, hi)
     }
 
     /// Analytic eigensystem (Smith, De Goes, Kim 2019) with

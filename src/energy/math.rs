@@ -5,7 +5,7 @@
 //! need only field operations, so AD flows through them.
 
 use crate::scalar::Real;
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Fails to compile unless `D` is 2 or 3.
 pub(crate) struct AssertDim<const D: usize>;
@@ -544,6 +544,20 @@ pub fn tangent_from_directional<const D: usize, const DD: usize>(
         }
     }
     t
+}
+
+/// `true` when every eigenvalue of the symmetric 3 × 3 matrix `m` lies
+/// strictly between `lo` and `hi` (either may be infinite), by Sylvester's
+/// criterion on hi I − m and m − lo I (three leading minors each, all
+/// positive): no eigen-decomposition. `false` for NaN input.
+pub fn eigenvalues_within3(m: &Matrix3<f64>, lo: f64, hi: f64) -> bool {
+    let definite = |s: Matrix3<f64>| {
+        let minor2 = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(1, 0)];
+        s[(0, 0)] > 0.0 && minor2 > 0.0 && s.determinant() > 0.0
+    };
+    let below = hi == f64::INFINITY || definite(Matrix3::from_diagonal_element(hi) - m);
+    let above = lo == f64::NEG_INFINITY || definite(m - Matrix3::from_diagonal_element(lo));
+    below && above
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 //! projected element Hessians.
 
 use ergon::energies::{Arap, Corotated, LinearElastic, NeoHookean, StVK, StableNeoHookean};
+use ergon::math::eigenvalues_within3;
 use ergon::prelude::*;
 use ergon::projection::{jacobi_eigen, project_symmetric, svd3};
 use ergon::Tet4;
@@ -289,4 +290,107 @@ fn psd_test_returns_definite_blocks_bit_unchanged_and_never_passes_indefinite_on
     psd_test_case::<9>(1);
     psd_test_case::<12>(2);
     psd_test_case::<6>(3);
+}
+
+#[test]
+fn eigenvalues_within3_agrees_with_the_eigenvalues() {
+    let mut r = Lcg(41);
+    let mut seen = [0usize; 2];
+    for case in 0..2000 {
+        let l: [f64; 3] = std::array::from_fn(|_| 3.0 * r.next());
+        let m = constructed(&mut r, &l);
+        let (min, max) = (
+            l.iter().copied().fold(f64::INFINITY, f64::min),
+            l.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        // Bounds 10⁻⁶ or more away from the spectrum's ends (rounding of
+        // the constructed matrix is ~10⁻¹⁵), on either side.
+        let gap = |k: usize| 1e-6 + 0.5 * (k % 7) as f64 / 7.0;
+        let lo = if case % 3 == 0 {
+            f64::NEG_INFINITY
+        } else if case % 2 == 0 {
+            min - gap(case)
+        } else {
+            min + gap(case)
+        };
+        let hi = if case % 5 == 0 {
+            f64::INFINITY
+        } else if case % 4 < 2 {
+            max + gap(case + 1)
+        } else {
+            max - gap(case + 1)
+        };
+        let expected = lo < min && max < hi;
+        assert_eq!(
+            eigenvalues_within3(&m, lo, hi),
+            expected,
+            "case {case}: λ = {l:?}, ({lo}, {hi})"
+        );
+        seen[expected as usize] += 1;
+    }
+    assert!(
+        seen[0] > 100 && seen[1] > 100,
+        "both outcomes occur: {seen:?}"
+    );
+    assert!(!eigenvalues_within3(
+        &(Matrix3::identity() * f64::NAN),
+        -1.0,
+        1.0
+    ));
+}
+
+/// Neo-Hookean's `Abs` and `Clamp` tangents: returned bit-unchanged when
+/// the tangent clears the floor by a margin, projected (as the numeric
+/// projection does) when it does not, around rest (where the rotation
+/// modes μ − (μ − λ ln J)/(σᵢσⱼ) cross zero), in tension, compression and
+/// shear, and with λ = 0.
+#[test]
+fn neo_hookean_definite_tangents_are_returned_unchanged_and_the_rest_projected() {
+    let mut r = Lcg(7);
+    let mut counts = [0usize; 2];
+    for case in 0..600 {
+        let nu = [0.0, 0.3, 0.45][case % 3];
+        let m = NeoHookean::new(Lame::from_young_poisson(1e5, nu).unwrap());
+        let size = [0.02, 0.2, 0.6][(case / 3) % 3];
+        let f = Matrix3::identity() + Matrix3::from_fn(|_, _| size * r.next());
+        if f.determinant() < 0.2 {
+            continue;
+        }
+        let tangent = m
+            .evaluate::<3, 9>(&f, Need::Hessian(Projection::None))
+            .hessian;
+        let eig = tangent.symmetric_eigen().eigenvalues;
+        let (lowest, radius) = (eig.min(), eig.amax());
+        for projection in [
+            Projection::Abs,
+            Projection::Clamp(0.0),
+            Projection::Clamp(1e-3 * radius),
+        ] {
+            let floor = projection.floor();
+            let projected = m.evaluate::<3, 9>(&f, Need::Hessian(projection)).hessian;
+            let reference = project_symmetric(&tangent, projection);
+            let err = max_abs(&(projected - reference)) / max_abs(&reference);
+            if lowest >= floor + 1e-6 * radius {
+                assert_eq!(
+                    projected, tangent,
+                    "case {case}: definite, returned unchanged"
+                );
+                counts[0] += 1;
+            } else if lowest < floor - 1e-6 * radius {
+                assert_ne!(
+                    projected, tangent,
+                    "case {case}: below the floor, projected"
+                );
+                counts[1] += 1;
+            }
+            assert!(
+                err <= 1e-9,
+                "case {case}, {projection:?}: {err:e} from the numeric projection"
+            );
+        }
+    }
+    assert!(
+        counts[0] > 300 && counts[1] > 300,
+        "both branches exercised: {counts:?}"
+    );
 }
