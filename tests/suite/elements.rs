@@ -2,9 +2,11 @@
 //! every built-in material.
 //!
 //! - the definitions: F = Ds Dm⁻¹, V = |det Dm|/6, W = V ψ(F);
-//! - hand-coded gradient and Hessian (V Bᵀ vec P, V Bᵀ (∂P/∂F) B) against
-//!   AD over all element coordinates, central differences, and Taylor
-//!   remainders with observed second- and third-order convergence;
+//! - hand-coded gradient and Hessian (V Bᵀ vec P, V Bᵀ (∂P/∂F) B) checked
+//!   by [`ergon::check`] (against AD over all element coordinates, central
+//!   differences, Taylor orders), with this file's bounds on the gaps it
+//!   reports, and Taylor remainders with observed second- and third-order
+//!   convergence (a plateau at 2 and 3, stricter than `check`'s orders);
 //! - invariances: Σ fₐ = 0, Σ xₐ × fₐ = 0, rigid null modes of the Hessian
 //!   at rest (and its rank);
 //! - a negatively oriented rest ordering gives the same element;
@@ -12,6 +14,7 @@
 //! - typed errors for degenerate or non-finite rest positions.
 
 use ergon::ad;
+use ergon::check::{self, Discrepancy, Options, Report};
 use ergon::energies::*;
 use ergon::prelude::*;
 use ergon::Tri3;
@@ -199,48 +202,73 @@ fn abs_eigenvalues<const K: usize>(h: &SMatrix<f64, K, K>) -> Vec<f64> {
 }
 
 // ---------------------------------------------------------------------------
-// Derivative checks shared by both elements
+// Derivative checks shared by both elements (`ergon::check` and the Taylor
+// remainders of second and third order)
 // ---------------------------------------------------------------------------
 
-/// Central differences of W against g, coordinate by coordinate (this also
-/// pins the layout x0.x, x0.y, … of g).
-fn check_gradient_central_differences<const K: usize>(
-    what: &str,
-    w: impl Fn(&SVector<f64, K>) -> f64,
-    g: &SVector<f64, K>,
-    x: &SVector<f64, K>,
-    h_step: f64,
-) {
-    let g_fd = SVector::<f64, K>::from_fn(|i, _| {
-        let mut e = SVector::<f64, K>::zeros();
-        e[i] = h_step;
-        (w(&(x + e)) - w(&(x - e))) / (2.0 * h_step)
-    });
-    let e_g = rel_err(&g_fd, g);
-    assert!(
-        e_g <= 1e-6,
-        "{what}: central-difference gradient off by {e_g:.2e}"
-    );
+/// max |provided − reference| over the entries of one row of a check
+/// report (the gap at its worst entry); NaN when the row was not measured.
+fn worst_gap(row: &Discrepancy, against_fd: bool) -> f64 {
+    row.worst.as_ref().map_or(f64::NAN, |w| {
+        let reference = if against_fd {
+            w.fd.unwrap_or(f64::NAN)
+        } else {
+            w.ad
+        };
+        (w.provided - reference).abs()
+    })
 }
 
-/// Central differences of the gradient against the Hessian, column by column.
-fn check_hessian_central_differences<const K: usize>(
-    what: &str,
-    g: impl Fn(&SVector<f64, K>) -> SVector<f64, K>,
-    hess: &SMatrix<f64, K, K>,
-    x: &SVector<f64, K>,
-    h_step: f64,
-) {
-    let mut h_fd = SMatrix::<f64, K, K>::zeros();
-    for i in 0..K {
-        let mut e = SVector::<f64, K>::zeros();
-        e[i] = h_step;
-        h_fd.set_column(i, &((g(&(x + e)) - g(&(x - e))) / (2.0 * h_step)));
+/// The length scale ℓ that `ergon::check` gives an element's vertices (its
+/// FD step is `fd_step` · ℓ): the largest extent of their bounding box, else
+/// the largest |coordinate|, else 1.
+fn length_scale<const R: usize>(x: &[SVector<f64, R>]) -> f64 {
+    let spread = (0..R)
+        .map(|a| {
+            let (lo, hi) = x
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p[a]), hi.max(p[a]))
+                });
+            hi - lo
+        })
+        .fold(0.0, f64::max);
+    let largest = x.iter().map(|p| p.amax()).fold(0.0, f64::max);
+    [spread, largest, 1.0]
+        .into_iter()
+        .find(|&v| v > 0.0)
+        .unwrap_or(1.0)
+}
+
+/// `ergon::check` options for the central-difference checks: this file's
+/// step 10⁻⁶ (absolute), AD tolerance 10⁻¹⁰, FD tolerance 10⁻⁶ (relative to
+/// `check`'s scales; the bound that binds is [`assert_fd_gaps`]).
+fn fd_options<const R: usize>(x: &[SVector<f64, R>]) -> Options {
+    Options {
+        fd_step: 1e-6 / length_scale(x),
+        ..Options::default().with_tolerances(1e-10, 1e-6)
     }
-    let e_h = rel_err(&h_fd, hess);
+}
+
+/// This file's central-difference bounds, ‖g_FD − g‖₂ ≤ 10⁻⁶ ‖g‖₂ and
+/// ‖H_FD − H‖_F ≤ 10⁻⁶ ‖H‖_F, on the max-norm gaps `check` reports: a gap
+/// ≤ bound / √n over n entries implies the 2-norm (Frobenius) bound.
+fn assert_fd_gaps<const K: usize>(
+    what: &str,
+    r: &Report,
+    g: &SVector<f64, K>,
+    hess: &SMatrix<f64, K, K>,
+) {
+    let n = K as f64;
+    let (gap_g, bound_g) = (worst_gap(&r.gradient.fd, true), 1e-6 * g.norm() / n.sqrt());
+    let (gap_h, bound_h) = (worst_gap(&r.hessian.fd, true), 1e-6 * hess.norm() / n);
     assert!(
-        e_h <= 1e-6,
-        "{what}: central-difference Hessian off by {e_h:.2e}"
+        gap_g <= bound_g,
+        "{what}: central-difference gradient gap {gap_g:.2e} > {bound_g:.2e}\n{r}"
+    );
+    assert!(
+        gap_h <= bound_h,
+        "{what}: central-difference Hessian gap {gap_h:.2e} > {bound_h:.2e}\n{r}"
     );
 }
 
@@ -332,22 +360,29 @@ fn check_tet4_against_ad<M: EnergyDensity>(name: &str, m: M, rng: &mut Rng) {
     let rest = random_tet(rng, size);
     let tet = Tet4::new(&rest, m).unwrap();
     for x in [deform_tet(rng, &rest), rest] {
+        let r = check::stencil_with(&tet, &x, &Options::default().with_tolerances(1e-10, 1e-6));
+        assert!(r.passed(), "{name}: {r}");
         let (w, g, h) = tet.energy_gradient_hessian(&x);
         let (w_ad, g_ad, h_ad) = ad::stencil_energy_gradient_hessian(&tet, &x);
         assert!(
             (w - w_ad).abs() <= 1e-12 * w_ad.abs().max(1e-300),
             "{name}: {w} vs {w_ad}"
         );
-        // At rest, g vanishes: compare against the Hessian's scale there.
+        // The bounds kept from before, on the full evaluation g, h:
+        // ‖g − g_AD‖₂ ≤ 1e-10 g_scale and ‖h − h_AD‖_F ≤ 1e-10 ‖h_AD‖_F. `check`
+        // reports max-norm gaps of `gradient()`, `hessian()` (within 1e-14 of
+        // g, h, asserted below), so a gap ≤ (1e-10 − 2e-14) scale / √n implies
+        // them. At rest, g vanishes: compare against the Hessian's scale there.
         let g_scale = g_ad.norm().max(1e-3 * h_ad.norm());
+        let gap_g = worst_gap(&r.gradient.ad, false);
+        let gap_h = worst_gap(&r.hessian.ad, false);
         assert!(
-            (g - g_ad).norm() <= 1e-10 * g_scale,
-            "{name}: gradient vs AD"
+            gap_g <= (1e-10 - 2e-14) * g_scale / 12f64.sqrt(),
+            "{name}: gradient vs AD {gap_g:.2e}"
         );
         assert!(
-            rel_err(&h, &h_ad) <= 1e-10,
-            "{name}: Hessian vs AD {:.2e}",
-            rel_err(&h, &h_ad)
+            gap_h <= (1e-10 - 2e-14) * h_ad.norm() / 12.0,
+            "{name}: Hessian vs AD {gap_h:.2e}"
         );
         assert_eq!(tet.energy(&x), w, "{name}: bundled energy");
         assert!(
@@ -382,8 +417,9 @@ fn check_tet4_finite_differences<M: EnergyDensity>(name: &str, m: M, rng: &mut R
     let w = |q: &SVector<f64, 12>| tet.energy(&unflat3(q));
     let g = |q: &SVector<f64, 12>| tet.gradient(&unflat3(q));
     let hess = tet.hessian(&unflat3(&x));
-    check_gradient_central_differences(name, w, &g(&x), &x, 1e-6);
-    check_hessian_central_differences(name, g, &hess, &x, 1e-6);
+    let r = check::stencil_with(&tet, &unflat3(&x), &fd_options(&unflat3(&x)));
+    assert!(r.passed(), "{name}: {r}");
+    assert_fd_gaps(name, &r, &g(&x), &hess);
     // Taylor remainders along a random direction.
     let d = SVector::<f64, 12>::from_fn(|_, _| rng.range(-1.0, 1.0)).normalize();
     let (o1, o2, r2) = taylor_orders(w, &x, &g(&x), &hess, &d);
@@ -658,27 +694,38 @@ fn check_tri3<M: EnergyDensity + Copy>(name: &str, m: M, rng: &mut Rng) {
     let size = rng.range(0.5, 2.0);
     let rest = random_tri(rng, size);
     let tri = Tri3::new(&rest, m).unwrap();
-    // Against AD over the 6 coordinates, deformed and at rest.
+    // Against AD over the 6 coordinates (`check`'s AD is the same as
+    // `tri3_by_ad`), deformed and at rest.
     for x in [deform_tri(rng, &rest), rest] {
+        let r = check::tri3_with(&tri, &x, &Options::default().with_tolerances(1e-10, 1e-6));
+        assert!(r.passed(), "{name}: {r}");
         let (w_ad, g_ad, h_ad) = tri3_by_ad(&tri, &x);
-        let (g, h) = (tri.gradient(&x), tri.hessian(&x));
         assert!(
             (tri.energy(&x) - w_ad).abs() <= 1e-12 * w_ad.abs().max(1e-300),
             "{name}"
         );
+        // The bounds kept from before, ‖g − g_AD‖₂ ≤ 1e-10 max(‖g_AD‖, 1e-3
+        // ‖H_AD‖) and ‖H − H_AD‖_F ≤ 1e-10 ‖H_AD‖_F, on `check`'s max-norm
+        // gaps (≤ bound / √n implies them).
+        let gap_g = worst_gap(&r.gradient.ad, false);
+        let gap_h = worst_gap(&r.hessian.ad, false);
         assert!(
-            (g - g_ad).norm() <= 1e-10 * g_ad.norm().max(1e-3 * h_ad.norm()),
-            "{name}: gradient"
+            gap_g <= 1e-10 * g_ad.norm().max(1e-3 * h_ad.norm()) / 6f64.sqrt(),
+            "{name}: gradient {gap_g:.2e}"
         );
-        assert!(rel_err(&h, &h_ad) <= 1e-10, "{name}: Hessian");
+        assert!(
+            gap_h <= 1e-10 * h_ad.norm() / 6.0,
+            "{name}: Hessian {gap_h:.2e}"
+        );
     }
     // Central differences and Taylor remainders.
     let x = flat2(&deform_tri(rng, &rest));
     let w = |q: &SVector<f64, 6>| tri.energy(&unflat2(q));
     let g = |q: &SVector<f64, 6>| tri.gradient(&unflat2(q));
     let hess = tri.hessian(&unflat2(&x));
-    check_gradient_central_differences(name, w, &g(&x), &x, 1e-6);
-    check_hessian_central_differences(name, g, &hess, &x, 1e-6);
+    let r = check::tri3_with(&tri, &unflat2(&x), &fd_options(&unflat2(&x)));
+    assert!(r.passed(), "{name}: {r}");
+    assert_fd_gaps(name, &r, &g(&x), &hess);
     let d = SVector::<f64, 6>::from_fn(|_, _| rng.range(-1.0, 1.0)).normalize();
     let (o1, o2, r2) = taylor_orders(w, &x, &g(&x), &hess, &d);
     assert_orders(&format!("{name} Tri3 first-order remainder"), &o1, 2.0);

@@ -1,8 +1,10 @@
 //! Built-in materials, in 2D (2×2 F, plane strain) and 3D:
 //!
-//! - hand-coded P and ∂P/∂F against AD over random F = U diag(σ) Vᵀ
-//!   (proptest; det F ∈ [0.2, 5], random rotations, σ sometimes nearly or
-//!   exactly equal);
+//! - hand-coded P and ∂P/∂F checked by [`ergon::check`] (against AD,
+//!   central differences, Taylor orders; see [`check_density`]) over random
+//!   F = U diag(σ) Vᵀ (proptest; det F ∈ [0.2, 5], random rotations, σ
+//!   sometimes nearly or exactly equal), one proptest per material and
+//!   dimension (`linear_elastic_3d_matches_ad`, …);
 //! - ψ against its reference formula (invariants, singular values);
 //! - physics: ψ(I) = 0, P(I) = 0, frame indifference (and its failure for
 //!   linear elasticity), the tangent at rest equals linear elasticity's,
@@ -12,8 +14,13 @@
 //! - AD through the polar decomposition (Corotated, Arap) against central
 //!   differences of the hand-coded P, including det F < 0;
 //! - typed errors for bad parameters.
+//!
+//! The file is grouped by property, each test running over every material
+//! (`each_material!`, tables of closed forms): one material's tests are
+//! found by its name in those tables.
 
 use ergon::ad;
+use ergon::check::{self, DeformationGradient, Discrepancy, Options, Report};
 use ergon::energies::*;
 use ergon::prelude::*;
 use nalgebra::Rotation2;
@@ -65,23 +72,6 @@ fn left_multiplication<const D: usize, const DD: usize>(
     })
 }
 
-/// ∂P/∂F by central differences of `p`: column k + D l is
-/// (P(F + h e_k e_lᵀ) − P(F − h e_k e_lᵀ)) / 2h.
-fn tangent_by_central_differences<const D: usize, const DD: usize>(
-    p: impl Fn(&SMatrix<f64, D, D>) -> SMatrix<f64, D, D>,
-    f: &SMatrix<f64, D, D>,
-    h: f64,
-) -> SMatrix<f64, DD, DD> {
-    let mut a = SMatrix::<f64, DD, DD>::zeros();
-    for c in 0..DD {
-        let mut e = SMatrix::<f64, D, D>::zeros();
-        e.as_mut_slice()[c] = h;
-        let col = (p(&(f + e)) - p(&(f - e))) / (2.0 * h);
-        a.column_mut(c).copy_from_slice(col.as_slice());
-    }
-    a
-}
-
 fn diag3(a: f64, b: f64, c: f64) -> Matrix3<f64> {
     Matrix3::from_diagonal(&Vector3::new(a, b, c))
 }
@@ -114,22 +104,91 @@ fn poisson() -> impl Strategy<Value = f64> {
 /// Relative tolerance of a hand-coded derivative against AD.
 const AD_TOL: f64 = 1e-10;
 
+/// max |provided − reference| over the entries of one row of a check
+/// report (the gap at its worst entry); NaN when the row was not measured.
+fn worst_gap(row: &Discrepancy, against_fd: bool) -> f64 {
+    row.worst.as_ref().map_or(f64::NAN, |w| {
+        let reference = if against_fd {
+            w.fd.unwrap_or(f64::NAN)
+        } else {
+            w.ad
+        };
+        (w.provided - reference).abs()
+    })
+}
+
+/// `ergon::check` of `m` at `f` (P and ∂P/∂F as `evaluate` returns them,
+/// against AD and central differences, Taylor orders, the full evaluation),
+/// required to pass with `options`, and each row against AD also held to
+/// this file's bound ‖provided − AD‖_F ≤ `AD_TOL` max(‖AD‖_F, μ): `check`
+/// measures a max-norm gap relative to its own scales, and a max-norm gap
+/// ≤ bound / √n (n entries) implies the Frobenius one. Returns the report.
+fn check_density<M: EnergyDensity, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    mu: f64,
+    options: &Options,
+) -> Result<Report, TestCaseError>
+where
+    SMatrix<f64, D, D>: DeformationGradient,
+{
+    let r = check::density_with(m, f, options);
+    prop_assert!(r.passed(), "{r}F = {f}");
+    let p_ad = ad::first_piola(m, f);
+    let a_ad: SMatrix<f64, DD, DD> = ad::tangent(m, f);
+    let n = DD as f64;
+    let (gap_p, bound_p) = (
+        worst_gap(&r.gradient.ad, false),
+        AD_TOL * p_ad.norm().max(mu) / n.sqrt(),
+    );
+    let (gap_a, bound_a) = (
+        worst_gap(&r.hessian.ad, false),
+        AD_TOL * a_ad.norm().max(mu) / n,
+    );
+    prop_assert!(
+        gap_p <= bound_p,
+        "P vs AD: gap {gap_p:.2e} > {bound_p:.2e}\n{r}F = {f}"
+    );
+    prop_assert!(
+        gap_a <= bound_a,
+        "tangent vs AD: gap {gap_a:.2e} > {bound_a:.2e}\n{r}F = {f}"
+    );
+    Ok(r)
+}
+
+/// The Taylor direction for a check at a random F: the eigenvector of the
+/// largest |eigenvalue| of the tangent (`None`, check's random direction,
+/// when it is 0). Along a random d, the first-order remainder
+/// ε²/2 dᵀAd + O(ε³) changes sign at small ε when dᵀAd happens to be ≈ 0,
+/// which gives a false order for a few random F in thousands.
+fn steepest_curvature<const DD: usize>(a: &SMatrix<f64, DD, DD>) -> Option<Vec<f64>> {
+    let eig = nalgebra::DMatrix::from_column_slice(DD, DD, a.as_slice()).symmetric_eigen();
+    let i = eig.eigenvalues.iamax();
+    (eig.eigenvalues[i] != 0.0).then(|| eig.eigenvectors.column(i).iter().copied().collect())
+}
+
+/// [`check_density`] with AD tolerance `AD_TOL`, `check`'s default FD
+/// tolerance 10⁻⁶ and steps (this file had no FD test of P at random F), the
+/// Taylor direction of [`steepest_curvature`],
+/// plus what `check` does not cover at this file's tolerances: the tangent
+/// symmetric to 10⁻¹² (`check`: `AD_TOL`) and the bundled
+/// `psi_stress_tangent` equal to the separate calls to 10⁻¹⁴.
 fn check_against_ad<M: EnergyDensity, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
     mu: f64,
-) -> Result<(), TestCaseError> {
-    let p = m.first_piola(f);
-    let p_ad = ad::first_piola(m, f);
-    let a: SMatrix<f64, DD, DD> = m.tangent(f);
+) -> Result<(), TestCaseError>
+where
+    SMatrix<f64, D, D>: DeformationGradient,
+{
     let a_ad: SMatrix<f64, DD, DD> = ad::tangent(m, f);
-    let e_p = rel_err(&p, &p_ad, mu);
-    let e_a = rel_err(&a, &a_ad, mu);
-    prop_assert!(
-        e_p <= AD_TOL,
-        "P: rel. error {e_p:.2e}\nF = {f}P = {p}P_ad = {p_ad}"
-    );
-    prop_assert!(e_a <= AD_TOL, "tangent: rel. error {e_a:.2e}\nF = {f}");
+    let options = Options {
+        direction: steepest_curvature(&a_ad),
+        ..Options::default().with_tolerances(AD_TOL, 1e-6)
+    };
+    check_density::<M, D, DD>(m, f, mu, &options)?;
+    let p = m.first_piola(f);
+    let a: SMatrix<f64, DD, DD> = m.tangent(f);
     // ∂P/∂F is a second derivative: symmetric.
     let asym = (a - a.transpose()).norm() / a.norm().max(mu);
     prop_assert!(asym <= 1e-12, "tangent not symmetric: {asym:.2e}\nF = {f}");
@@ -690,31 +749,43 @@ fn models_without_ln_j_stay_finite_and_match_ad_when_inverted() {
 // AD through the polar decomposition
 // ---------------------------------------------------------------------------
 
-/// Compares, for Corotated and Arap at F: AD tangent (dual numbers through
-/// the Newton polar iteration) vs the hand-coded tangent (δR from the
-/// Sylvester equation) vs central differences of the hand-coded P.
-fn check_polar_ad<const D: usize, const DD: usize>(l: Lame, f: &SMatrix<f64, D, D>) {
+/// Checks, for Corotated and Arap at F, with `ergon::check`: the hand-coded
+/// P and tangent (δR from the Sylvester equation) against AD (dual numbers
+/// through the Newton polar iteration) and central differences of the
+/// hand-coded P (step 10⁻⁵, as before), plus Taylor orders.
+///
+/// The bound kept from before is ‖FD − AD‖_F ≤ 10⁻⁷ max(‖AD‖_F, μ) for the
+/// tangent; `check` reports FD − hand and hand − AD, so it is enforced as
+/// (max-norm gap FD − hand + max-norm gap hand − AD) ≤ that bound / n, which
+/// implies it (triangle inequality, ‖·‖_F ≤ n max|·| for n × n).
+fn check_polar_ad<const D: usize, const DD: usize>(l: Lame, f: &SMatrix<f64, D, D>)
+where
+    SMatrix<f64, D, D>: DeformationGradient,
+{
     fn one<M: EnergyDensity, const D: usize, const DD: usize>(
         name: &str,
         m: &M,
         mu: f64,
         f: &SMatrix<f64, D, D>,
-    ) {
-        let by_ad: SMatrix<f64, DD, DD> = ad::tangent(m, f);
-        let hand: SMatrix<f64, DD, DD> = m.tangent(f);
-        let fd: SMatrix<f64, DD, DD> =
-            tangent_by_central_differences(|g| m.first_piola(g), f, 1e-5);
-        let (e_hand, e_fd) = (rel_err(&hand, &by_ad, mu), rel_err(&fd, &by_ad, mu));
-        let e_p = rel_err(&m.first_piola(f), &ad::first_piola(m, f), mu);
-        assert!(
-            e_hand <= AD_TOL,
-            "{name}: hand vs AD tangent {e_hand:.2e} at F = {f}"
-        );
-        assert!(e_p <= AD_TOL, "{name}: hand vs AD P {e_p:.2e} at F = {f}");
+    ) where
+        SMatrix<f64, D, D>: DeformationGradient,
+    {
+        let l = f.amax();
         // Central differences: truncation O(h²) ≈ 1e-10, rounding ε/h ≈ 1e-11.
+        let options = Options {
+            fd_step: 1e-5 / l,
+            ..Options::default().with_tolerances(AD_TOL, 1e-7)
+        };
+        let r = match check_density::<M, D, DD>(m, f, mu, &options) {
+            Ok(r) => r,
+            Err(e) => panic!("{name}: {e}"),
+        };
+        let by_ad: SMatrix<f64, DD, DD> = ad::tangent(m, f);
+        let bound = 1e-7 * by_ad.norm().max(mu) / DD as f64;
+        let gap = worst_gap(&r.hessian.fd, true) + worst_gap(&r.hessian.ad, false);
         assert!(
-            e_fd <= 1e-7,
-            "{name}: FD vs AD tangent {e_fd:.2e} at F = {f}"
+            gap <= bound,
+            "{name}: FD vs AD tangent gap {gap:.2e} > {bound:.2e} at F = {f}"
         );
     }
     one::<_, D, DD>("Corotated", &Corotated::new(l), l.mu, f);
