@@ -256,6 +256,9 @@ fn assess(steps: &mut [TaylorStep], min_order: f64) -> Taylor {
         let note = "every remainder is at round-off level: consistent to machine precision";
         (None, true, Some(note.to_string()))
     };
+    // `min_order = −∞` disables the test (Options' docs): whatever the
+    // steps showed, it passes.
+    let passed = passed || min_order == f64::NEG_INFINITY;
     Taylor {
         steps: steps.to_vec(),
         observed_order,

@@ -820,3 +820,33 @@ fn a_passing_report_prints_one_line_per_check() {
     assert!(!text.contains("epsilon"), "{text}");
     assert!(format!("{r:#}").contains("epsilon"));
 }
+
+/// `min_order = −∞` turns the Taylor rows off, as `Options` documents: a
+/// single step (no two remainders to take an order from) fails with the
+/// default order and passes with the test off; the other rows still run.
+#[test]
+fn min_order_minus_infinity_disables_the_taylor_rows() {
+    let s = Spring::new();
+    let single = Options {
+        epsilons: vec![0.1],
+        ..Options::default()
+    };
+    let on = check::stencil_with(&s, &spring_x(), &single);
+    assert!(!on.gradient_taylor.passed, "{on}");
+    let off = Options {
+        min_order: f64::NEG_INFINITY,
+        ..single
+    };
+    let report = check::stencil_with(&s, &spring_x(), &off);
+    assert!(
+        report.gradient_taylor.passed && report.hessian_taylor.passed,
+        "{report}"
+    );
+    assert!(report.passed(), "{report}");
+    // The derivative rows still run: a wrong Hessian entry fails.
+    let wrong = Spring {
+        wrong_entry: Some((0, 1)),
+        ..Spring::new()
+    };
+    assert!(!check::stencil_with(&wrong, &spring_x(), &off).passed());
+}

@@ -3,7 +3,7 @@
 //!
 //! - everything: `cargo test --test suite`
 //! - one area: `cargo test --test suite materials::`
-//! - one test: `cargo test --test suite -- --exact stencils::distance_properties`
+//! - one test: `cargo test --test suite -- --exact stencils::distance::derivatives_invariance_and_rest_state`
 //!
 //! tests/allocation.rs stays a binary of its own: it installs a counting
 //! global allocator, which must see no other test's allocations.

@@ -139,11 +139,9 @@ fn check_derivatives_with<S: Stencil<N, K>, const N: usize, const K: usize>(
             Some(t) => (0..=12)
                 .map(|k| 0.1 * 0.5f64.powi(k) * (t / l).min(1.0))
                 .collect(),
-            // Off: `min_order = -inf` alone still fails a sequence with one
-            // remainder above round-off, so also one step at which x + εd
-            // rounds to x (every remainder at round-off: no verdict).
-            None => vec![1e-300],
+            None => Options::default().epsilons,
         },
+        // Off (−∞) where no Taylor scale is given.
         min_order: if taylor_scale.is_some() {
             1.8
         } else {
