@@ -13,8 +13,9 @@
 //! - an inverted deformed Neo-Hookean tet: W = +∞, finite (zero) derivatives;
 //! - typed errors for degenerate or non-finite rest positions.
 
+use crate::report_gaps::{length_scale, worst_gap};
 use ergon::ad;
-use ergon::check::{self, Discrepancy, Options, Report};
+use ergon::check::{self, Options, Report};
 use ergon::energies::*;
 use ergon::prelude::*;
 use ergon::Tri3;
@@ -205,40 +206,6 @@ fn abs_eigenvalues<const K: usize>(h: &SMatrix<f64, K, K>) -> Vec<f64> {
 // Derivative checks shared by both elements (`ergon::check` and the Taylor
 // remainders of second and third order)
 // ---------------------------------------------------------------------------
-
-/// max |provided − reference| over the entries of one row of a check
-/// report (the gap at its worst entry); NaN when the row was not measured.
-fn worst_gap(row: &Discrepancy, against_fd: bool) -> f64 {
-    row.worst.as_ref().map_or(f64::NAN, |w| {
-        let reference = if against_fd {
-            w.fd.unwrap_or(f64::NAN)
-        } else {
-            w.ad
-        };
-        (w.provided - reference).abs()
-    })
-}
-
-/// The length scale ℓ that `ergon::check` gives an element's vertices (its
-/// FD step is `fd_step` · ℓ): the largest extent of their bounding box, else
-/// the largest |coordinate|, else 1.
-fn length_scale<const R: usize>(x: &[SVector<f64, R>]) -> f64 {
-    let spread = (0..R)
-        .map(|a| {
-            let (lo, hi) = x
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                    (lo.min(p[a]), hi.max(p[a]))
-                });
-            hi - lo
-        })
-        .fold(0.0, f64::max);
-    let largest = x.iter().map(|p| p.amax()).fold(0.0, f64::max);
-    [spread, largest, 1.0]
-        .into_iter()
-        .find(|&v| v > 0.0)
-        .unwrap_or(1.0)
-}
 
 /// `ergon::check` options for the central-difference checks: this file's
 /// step 10⁻⁶ (absolute), AD tolerance 10⁻¹⁰, FD tolerance 10⁻⁶ (relative to

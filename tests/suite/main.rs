@@ -44,6 +44,7 @@ mod newton;
 mod projection;
 mod public_api;
 mod quasi_static;
+mod report_gaps;
 mod stencils;
 mod stretch;
 mod vbd;

@@ -19,8 +19,9 @@
 //! (`each_material!`, tables of closed forms): one material's tests are
 //! found by its name in those tables.
 
+use crate::report_gaps::worst_gap;
 use ergon::ad;
-use ergon::check::{self, DeformationGradient, Discrepancy, Options, Report};
+use ergon::check::{self, DeformationGradient, Options, Report};
 use ergon::energies::*;
 use ergon::prelude::*;
 use nalgebra::Rotation2;
@@ -103,19 +104,6 @@ fn poisson() -> impl Strategy<Value = f64> {
 
 /// Relative tolerance of a hand-coded derivative against AD.
 const AD_TOL: f64 = 1e-10;
-
-/// max |provided − reference| over the entries of one row of a check
-/// report (the gap at its worst entry); NaN when the row was not measured.
-fn worst_gap(row: &Discrepancy, against_fd: bool) -> f64 {
-    row.worst.as_ref().map_or(f64::NAN, |w| {
-        let reference = if against_fd {
-            w.fd.unwrap_or(f64::NAN)
-        } else {
-            w.ad
-        };
-        (w.provided - reference).abs()
-    })
-}
 
 /// `ergon::check` of `m` at `f` (P and ∂P/∂F as `evaluate` returns them,
 /// against AD and central differences, Taylor orders, the full evaluation),

@@ -18,8 +18,9 @@
 //! DihedralBending, Spring and VolumePreservation; Anchor and
 //! HalfSpaceBarrier depend on a fixed point / plane and are not invariant.
 
+use crate::report_gaps::{length_scale, worst_gap};
 use ergon::ad;
-use ergon::check::{self, Discrepancy, Options};
+use ergon::check::{self, Options};
 use ergon::energies::{
     Anchor, Area, DihedralBending, Distance, HalfSpaceBarrier, Spring, VolumePreservation,
 };
@@ -52,40 +53,6 @@ fn rel_err<'a>(
     } else {
         diff / scale
     }
-}
-
-/// The length scale ℓ that `ergon::check` gives a stencil's positions: the
-/// largest extent of their bounding box, else the largest |coordinate|,
-/// else 1 (its steps are relative to ℓ).
-fn length_scale<const N: usize>(x: &[Vector3<f64>; N]) -> f64 {
-    let spread = (0..3)
-        .map(|a| {
-            let (lo, hi) = x
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                    (lo.min(p[a]), hi.max(p[a]))
-                });
-            hi - lo
-        })
-        .fold(0.0, f64::max);
-    let largest = max_abs(x.iter().flat_map(|p| p.iter()));
-    [spread, largest, 1.0]
-        .into_iter()
-        .find(|&v| v > 0.0)
-        .unwrap_or(1.0)
-}
-
-/// max |provided − reference| over the entries of one row of a check
-/// report (the gap at its worst entry); NaN when the row was not measured.
-fn worst_gap(row: &Discrepancy, against_fd: bool) -> f64 {
-    row.worst.as_ref().map_or(f64::NAN, |w| {
-        let reference = if against_fd {
-            w.fd.unwrap_or(f64::NAN)
-        } else {
-            w.ad
-        };
-        (w.provided - reference).abs()
-    })
 }
 
 /// The derivatives of `s` at `x`, by [`ergon::check`] plus what it does not
