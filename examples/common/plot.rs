@@ -72,11 +72,10 @@ pub fn plot_series(
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     let png_err = |e: png::EncodingError| format!("{}: {e}", path.display());
-    encoder
-        .write_header()
-        .map_err(png_err)?
-        .write_image_data(&rgb)
-        .map_err(png_err)
+    let mut writer = encoder.write_header().map_err(png_err)?;
+    writer.write_image_data(&rgb).map_err(png_err)?;
+    // The closing chunk and the flush, with their errors (a drop ignores them).
+    writer.finish().map_err(png_err)
 }
 
 /// Draws the plot into `rgb` (8-bit RGB, `SIZE`).
