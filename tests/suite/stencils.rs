@@ -215,6 +215,30 @@ fn check_rest<S: Stencil<N, K>, const N: usize, const K: usize>(
     Ok(())
 }
 
+/// What every rest-shape constraint stencil (distance, area, bending,
+/// volume) is checked for at a random state `x`: its derivatives
+/// ([`check_derivatives`]), Σ g = 0 and Σ x × g = 0, the constraint form
+/// E = k_C C²/2 ([`check_constraint_form`]), and a rest state at `rest` and
+/// at `rest` moved rigidly by `(axis, angle, shift)`.
+fn check_constraint_stencil<S, const N: usize, const K: usize>(
+    s: &S,
+    k_c: f64,
+    x: &[Vector3<f64>; N],
+    rest: &[Vector3<f64>; N],
+    k: f64,
+    (axis, angle, shift): (&Vector3<f64>, f64, &Vector3<f64>),
+) -> std::result::Result<(), TestCaseError>
+where
+    S: Stencil<N, K> + Constraint<N, K>,
+{
+    check_derivatives(s, x, 1.0)?;
+    let (e, g, _) = s.energy_gradient_hessian(x);
+    check_invariance(x, &g)?;
+    check_constraint_form(s, k_c, x, e, &g)?;
+    check_rest(s, rest, k)?;
+    check_rest(s, &rest.map(|p| rigid(&p, axis, angle, shift)), k)
+}
+
 /// E = k_C C²/2 and ∇E = k_C C ∇C for a stencil written as a constraint C
 /// with stiffness k_C, and `constraint_gradient` agreeing with `constraint`.
 fn check_constraint_form<C: Constraint<N, K>, const N: usize, const K: usize>(
@@ -334,12 +358,7 @@ mod distance {
         ) {
             prop_assume!((rest[1] - rest[0]).norm() > 0.1 && (x[1] - x[0]).norm() > 0.05);
             let s = Distance::new(&rest).unwrap().with_stiffness(k).unwrap();
-            check_derivatives(&s, &x, 1.0)?;
-            let (e, g, _) = s.energy_gradient_hessian(&x);
-            check_invariance(&x, &g)?;
-            check_constraint_form(&s, s.constraint_stiffness(), &x, e, &g)?;
-            check_rest(&s, &rest, k)?;
-            check_rest(&s, &rest.map(|p| rigid(&p, &ax, ang, &t)), k)?;
+            check_constraint_stencil(&s, s.constraint_stiffness(), &x, &rest, k, (&ax, ang, &t))?;
         }
     }
 
@@ -423,12 +442,7 @@ mod area {
         ) {
             prop_assume!(well_shaped(&rest) && well_shaped(&x));
             let s = Area::new(&rest).unwrap().with_stiffness(k).unwrap();
-            check_derivatives(&s, &x, 1.0)?;
-            let (e, g, _) = s.energy_gradient_hessian(&x);
-            check_invariance(&x, &g)?;
-            check_constraint_form(&s, s.constraint_stiffness(), &x, e, &g)?;
-            check_rest(&s, &rest, k)?;
-            check_rest(&s, &rest.map(|p| rigid(&p, &ax, ang, &t)), k)?;
+            check_constraint_stencil(&s, s.constraint_stiffness(), &x, &rest, k, (&ax, ang, &t))?;
         }
     }
 
@@ -554,16 +568,11 @@ mod dihedral_bending {
             let s = DihedralBending::new(&rest).unwrap().with_stiffness(k).unwrap();
             // Away from the kink at the opposite fold θ = θ̄ ± π.
             prop_assume!(s.constraint(&x).abs() < PI - 1e-3);
-            check_derivatives(&s, &x, 1.0)?;
-            let (e, g, _) = s.energy_gradient_hessian(&x);
-            check_invariance(&x, &g)?;
-            check_constraint_form(&s, s.constraint_stiffness(), &x, e, &g)?;
+            check_constraint_stencil(&s, s.constraint_stiffness(), &x, &rest, k, (&ax, ang, &t))?;
             // ∇C against AD of the generic `constraint`.
             let (_, gc) = s.constraint_gradient(&x);
             let (_, gc_ad) = num_dual::gradient(|q| s.constraint(&unflatten(&q)), &flatten::<f64, 4, 12>(&x));
             prop_assert!(rel_err(gc.iter(), gc_ad.iter()) <= 1e-10);
-            check_rest(&s, &rest, k)?;
-            check_rest(&s, &rest.map(|p| rigid(&p, &ax, ang, &t)), k)?;
         }
     }
 
@@ -839,12 +848,7 @@ mod volume_preservation {
         ) {
             prop_assume!(well_shaped_tet(&rest));
             let s = VolumePreservation::new(&rest).unwrap().with_stiffness(k).unwrap();
-            check_derivatives(&s, &x, 1.0)?;
-            let (e, g, _) = s.energy_gradient_hessian(&x);
-            check_invariance(&x, &g)?;
-            check_constraint_form(&s, s.constraint_stiffness(), &x, e, &g)?;
-            check_rest(&s, &rest, k)?;
-            check_rest(&s, &rest.map(|p| rigid(&p, &ax, ang, &t)), k)?;
+            check_constraint_stencil(&s, s.constraint_stiffness(), &x, &rest, k, (&ax, ang, &t))?;
         }
     }
 
