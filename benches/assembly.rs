@@ -5,12 +5,12 @@
 //! choose grids; default 10,20). Grid: n³ cubes × 6 tets of the unit cube,
 //! Y = 1e5, ν = 0.4, smoothly deformed, vertex 0 fixed.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use ergon::System;
 use ergon::assembly::Assembly;
 use ergon::energies::NeoHookean;
 use ergon::mesh::tet_box;
 use ergon::prelude::*;
-use ergon::System;
 use std::time::Duration;
 
 /// The benchmark problem: n³ cubes × 6 tets, deformed.

@@ -33,17 +33,17 @@
 //! (the stage counts are printed first; divide the times by them for
 //! per-collision and per-candidate figures, as BENCHMARKS.md does).
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use ergon::System;
 use ergon::contact::collisions::{max_step_over, swept_candidates};
 use ergon::contact::hessian::ContactHessian;
 use ergon::contact::{ContactEuler, ContactSurface, IpcContact};
 use ergon::energies::{HalfSpaceBarrier, NeoHookean};
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;
-use ergon::mesh::{tet_box, tri_grid, TetMesh};
+use ergon::mesh::{TetMesh, tet_box, tri_grid};
 use ergon::newton::{Newton, NewtonSettings};
 use ergon::prelude::*;
-use ergon::System;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
 const D_HAT: f64 = 1e-2;

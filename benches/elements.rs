@@ -21,7 +21,7 @@
 //! comment); nothing else is needed.
 
 use criterion::measurement::WallTime;
-use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
+use criterion::{BenchmarkGroup, Criterion, criterion_group, criterion_main};
 use ergon::ad::{self, AdOnly};
 use ergon::energies::*;
 use ergon::prelude::*;

@@ -6,7 +6,8 @@
 //! --benches`; Y = 10⁵ Pa, ν = 0.4, ρ = 1000 kg/m³, clamped at x = 0,
 //! gravity).
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
+use ergon::System;
 use ergon::constraint::EnergyConstraint;
 use ergon::energies::NeoHookean;
 use ergon::explicit::{RungeKutta, SymplecticEuler};
@@ -16,7 +17,6 @@ use ergon::linearized_implicit_euler::LinearizedImplicitEuler;
 use ergon::mesh::tet_box;
 use ergon::prelude::*;
 use ergon::xpbd::Xpbd;
-use ergon::System;
 use std::time::{Duration, Instant};
 
 /// `ERGON_BENCH_N`, by default 20 under `cargo bench` and 4 under `cargo
@@ -98,7 +98,9 @@ fn bench(c: &mut Criterion) {
     let rk4 = || Box::new(RungeKutta::rk4()) as Box<dyn Integrator>;
     let h_se = largest_stable_step(&symplectic);
     let h_rk4 = largest_stable_step(&rk4);
-    println!("largest stable step (100 steps from rest): symplectic Euler {h_se:.3e} s, RK4 {h_rk4:.3e} s");
+    println!(
+        "largest stable step (100 steps from rest): symplectic Euler {h_se:.3e} s, RK4 {h_rk4:.3e} s"
+    );
     let cases: Vec<(&str, f64, Box<dyn Integrator>)> = vec![
         (
             "implicit Euler",
@@ -152,7 +154,9 @@ fn bench(c: &mut Criterion) {
         rows.push((name, h, per_step));
     }
     group.finish();
-    println!("\n| integrator | h [s] | wall time per step | simulated s per wall s |\n|---|---:|---:|---:|");
+    println!(
+        "\n| integrator | h [s] | wall time per step | simulated s per wall s |\n|---|---:|---:|---:|"
+    );
     for (name, h, t) in rows {
         println!(
             "| {name} | {h:.3e} | {:.3} ms | {:.3} |",

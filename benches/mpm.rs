@@ -21,14 +21,14 @@
 //!
 //! `cargo bench --bench mpm -- --warm-up-time 1 --measurement-time 3`
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ergon::energies::{Corotated, NeoHookean};
 use ergon::mpm::{Liquid, Material, Mpm};
 use ergon::prelude::*;
 
 #[path = "../tests/common/mpm_scene.rs"]
 mod mpm_scene;
-use mpm_scene::{mpm3d, WeaklyCompressible};
+use mpm_scene::{WeaklyCompressible, mpm3d};
 
 /// ψ-only Neo-Hookean (AD gives P).
 struct UserNeoHookean {

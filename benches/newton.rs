@@ -35,7 +35,8 @@
 //! `SolverVBD` on the same mesh). `ERGON_VBD_SIZES=` (empty) skips the
 //! group; `ERGON_STEP_SIZES=` skips `implicit_step`.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use ergon::System;
 use ergon::assembly::Assembly;
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
@@ -46,7 +47,6 @@ use ergon::linear_solver::{Auto, Cholesky, LinearSolver, Pcg};
 use ergon::mesh::tet_box;
 use ergon::newton::{Newton, NewtonSettings, ProjectionPolicy};
 use ergon::prelude::*;
-use ergon::System;
 use std::time::{Duration, Instant};
 
 #[path = "../tests/common/fiber_psi.rs"]

@@ -8,7 +8,7 @@
 //!
 //! `cargo bench --bench stencils`
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use ergon::energies::{
     Anchor, Area, DihedralBending, Distance, HalfSpaceBarrier, Spring, VolumePreservation,
 };

@@ -72,8 +72,7 @@ impl Ogden {
             return Err(Error::InvalidParameter {
                 name: "kappa",
                 value: kappa,
-                reason:
-                    "must be finite with a positive bulk modulus kappa - sum(mu) + sum(mu alpha)/3",
+                reason: "must be finite with a positive bulk modulus kappa - sum(mu) + sum(mu alpha)/3",
             });
         }
         Ok(Self {

@@ -8,12 +8,12 @@
 
 mod common;
 
-use common::{plot::plot_series, progress, Args, TetFrames};
+use common::{Args, TetFrames, plot::plot_series, progress};
 use ergon::energies::Corotated;
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;
 use ergon::linear_solver::Cholesky;
-use ergon::mesh::{tet_box, TetMesh};
+use ergon::mesh::{TetMesh, tet_box};
 use ergon::newton::{Newton, NewtonSettings};
 use ergon::prelude::*;
 use ergon::quasi_static::QuasiStatic;

@@ -8,7 +8,8 @@
 
 mod common;
 
-use common::{edges, hinges, plot::plot_series, points, progress, snapshot, Args};
+use common::{Args, edges, hinges, plot::plot_series, points, progress, snapshot};
+use ergon::System;
 use ergon::energies::{Area, DihedralBending, Distance};
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;
@@ -16,7 +17,6 @@ use ergon::mesh::{save_obj, tri_grid};
 use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::render::Camera;
-use ergon::System;
 use std::path::Path;
 
 /// Surface density [kg/m²].

@@ -9,15 +9,15 @@
 
 mod common;
 
-use common::{edges, hinges, plot::plot_series, points, progress, snapshot, Args};
+use common::{Args, edges, hinges, plot::plot_series, points, progress, snapshot};
+use ergon::System;
 use ergon::contact::{ContactEuler, ContactSurface, IpcContact};
 use ergon::energies::{Area, DihedralBending, Distance};
 use ergon::integrator::Integrator;
-use ergon::mesh::{tri_grid, VtuSeries};
+use ergon::mesh::{VtuSeries, tri_grid};
 use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::render::Camera;
-use ergon::System;
 use std::path::Path;
 
 /// Surface density [kg/m²].

@@ -9,14 +9,14 @@
 
 mod common;
 
-use common::{plot::plot_series, progress, Args, TetFrames};
+use common::{Args, TetFrames, plot::plot_series, progress};
+use ergon::System;
 use ergon::contact::{ContactEuler, ContactSurface, IpcContact};
 use ergon::energies::{HalfSpaceBarrier, NeoHookean};
 use ergon::integrator::Integrator;
-use ergon::mesh::{tet_box, TetMesh};
+use ergon::mesh::{TetMesh, tet_box};
 use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
-use ergon::System;
 use std::path::Path;
 
 fn main() -> Result<()> {

@@ -7,13 +7,13 @@
 
 mod common;
 
-use common::{progress, Args, TetFrames};
+use common::{Args, TetFrames, progress};
+use ergon::System;
 use ergon::energies::HalfSpaceBarrier;
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;
 use ergon::mesh::tet_box;
 use ergon::prelude::*;
-use ergon::System;
 use std::path::Path;
 
 /// Compressible Mooney–Rivlin, ψ = C₁₀(Ī₁ − D) + C₀₁(Ī₂ − D(D−1)/2) + κ/2 (J − 1)²

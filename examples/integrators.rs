@@ -9,7 +9,8 @@
 
 mod common;
 
-use common::{plot::plot_series, Args};
+use common::{Args, plot::plot_series};
+use ergon::System;
 use ergon::energies::Distance;
 use ergon::explicit::{RungeKutta, SymplecticEuler};
 use ergon::implicit_euler::ImplicitEuler;
@@ -17,7 +18,6 @@ use ergon::integrator::Integrator;
 use ergon::linearized_implicit_euler::LinearizedImplicitEuler;
 use ergon::prelude::*;
 use ergon::xpbd::Xpbd;
-use ergon::System;
 use std::path::Path;
 use std::time::Instant;
 

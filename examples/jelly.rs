@@ -7,13 +7,13 @@
 
 mod common;
 
-use common::{plot::plot_series, progress, Args, TetFrames};
+use common::{Args, TetFrames, plot::plot_series, progress};
+use ergon::System;
 use ergon::energies::{HalfSpaceBarrier, NeoHookean};
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;
 use ergon::mesh::tet_box;
 use ergon::prelude::*;
-use ergon::System;
 use std::path::Path;
 
 fn main() -> Result<()> {

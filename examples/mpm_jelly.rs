@@ -9,12 +9,12 @@
 
 mod common;
 
-use common::{plot::plot_series, progress, Args};
+use common::{Args, plot::plot_series, progress};
 use ergon::energies::{HalfSpaceBarrier, NeoHookean};
-use ergon::mesh::{tet_box, VtuSeries};
+use ergon::mesh::{VtuSeries, tet_box};
 use ergon::mpm::{Collider, Condition, Grid, Material, Mpm};
 use ergon::prelude::*;
-use ergon::render::{ground_quad, Camera, Canvas};
+use ergon::render::{Camera, Canvas, ground_quad};
 use std::path::Path;
 
 fn main() -> Result<()> {

@@ -8,12 +8,12 @@
 
 mod common;
 
-use common::{progress, Args};
+use common::{Args, progress};
 use ergon::energies::{Corotated, NeoHookean};
 use ergon::mesh::VtuSeries;
 use ergon::mpm::{Collider, Condition, Grid, Material, Mpm, Path, Snow, Walls};
 use ergon::prelude::*;
-use ergon::render::{ground_quad, Camera, Canvas};
+use ergon::render::{Camera, Canvas, ground_quad};
 
 fn main() -> Result<()> {
     let (args, out) = Args::parse_for("mpm_snow");

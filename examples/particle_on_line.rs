@@ -8,12 +8,12 @@
 
 mod common;
 
-use common::{plot::plot_series, Args};
+use common::{Args, plot::plot_series};
+use ergon::System;
 use ergon::explicit::RungeKutta;
 use ergon::implicit_euler::{Dynamics, ImplicitEuler};
 use ergon::integrator::Integrator;
 use ergon::prelude::*;
-use ergon::System;
 use std::path::Path;
 
 /// E = k/2 y², the penalty that keeps the particle on the line.

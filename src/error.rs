@@ -51,7 +51,9 @@ pub enum Error {
     },
     /// A vertex mass is not finite or negative, or a vertex with a free DOF
     /// has no mass in a dynamic simulation.
-    #[error("vertex {vertex} has mass {mass}: masses must be finite and >= 0, and > 0 on free vertices of a dynamic simulation")]
+    #[error(
+        "vertex {vertex} has mass {mass}: masses must be finite and >= 0, and > 0 on free vertices of a dynamic simulation"
+    )]
     InvalidMass {
         /// The vertex.
         vertex: usize,
@@ -70,7 +72,9 @@ pub enum Error {
     /// An evaluator ([`crate::assembly::Assembly`]) used with a system that
     /// changed structurally (vertices, terms or Dirichlet mask) after it was
     /// built: build a new one (or use [`crate::assembly::Assembly::current`]).
-    #[error("stale evaluator: built for system revision {built_for}, the system is at revision {current}")]
+    #[error(
+        "stale evaluator: built for system revision {built_for}, the system is at revision {current}"
+    )]
     StaleEvaluator {
         /// The [`revision`](crate::System::revision) it was built for.
         built_for: u64,

@@ -155,18 +155,18 @@ pub mod prelude {
         ipc_barrier_value, project_coords, project_in_basis, squared_activation,
     };
     pub use crate::energy::closest_point::{
-        edge_edge_type, point_triangle_type, squared_distance, squared_distance_gradient,
-        squared_distance_kernel, squared_distance_subspace, DistanceType, SquaredDistanceKernel,
-        SubspaceKernel,
+        DistanceType, SquaredDistanceKernel, SubspaceKernel, edge_edge_type, point_triangle_type,
+        squared_distance, squared_distance_gradient, squared_distance_kernel,
+        squared_distance_subspace,
     };
-    pub use crate::error::{positive_parameter, Error, Result};
+    pub use crate::error::{Error, Result, positive_parameter};
     pub use crate::evaluation::{
         DensityEvaluation, Evaluation, Need, StencilEvaluation, VertexEvaluation,
     };
     pub use crate::isotropic::{Invariants, IsotropicDensity};
     pub use crate::lame::Lame;
     pub use crate::math::*;
-    pub use crate::projection::{project_isotropic, project_symmetric, Projection, StretchHessian};
+    pub use crate::projection::{Projection, StretchHessian, project_isotropic, project_symmetric};
     pub use crate::scalar::Real;
     pub use crate::stencil::{Stencil, StencilExt};
     pub use crate::stretch::StretchDensity;
@@ -200,7 +200,7 @@ pub mod sim {
         pub use crate::implicit_euler::ImplicitEuler;
         pub use crate::integrator::{Dynamics, Integrator};
         pub use crate::linearized_implicit_euler::LinearizedImplicitEuler;
-        pub use crate::mesh::{tet_box, TetMesh};
+        pub use crate::mesh::{TetMesh, tet_box};
         pub use crate::newton::{Newton, NewtonSettings, ProjectionPolicy};
         pub use crate::prelude::*;
         pub use crate::quasi_static::QuasiStatic;

@@ -5,6 +5,7 @@
 //! Ignored by default (minutes): `.ci/run` runs it in the test profile with
 //! `cargo test --test determinism -- --ignored` (`--release` is faster locally).
 
+use ergon::System;
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrate::vbd::{Vbd, VbdSettings};
@@ -14,7 +15,6 @@ use ergon::mesh::tet_box;
 use ergon::newton::{Newton, NewtonSettings};
 use ergon::prelude::*;
 use ergon::quasi_static::QuasiStatic;
-use ergon::System;
 
 /// A named constructor of a boxed linear solver.
 type MakeSolver = fn() -> Box<dyn LinearSolver>;

@@ -165,10 +165,12 @@ fn homogeneous_deformation_gives_material_stress_and_no_interior_force() {
     let s = p * f.transpose() / j;
     let dev = s - Matrix3::identity() * (s.trace() / 3.0);
     let vm = (1.5 * dev.norm_squared()).sqrt();
-    assert!(fields
-        .von_mises
-        .iter()
-        .all(|&v| (v - vm).abs() < 1e-12 * vm));
+    assert!(
+        fields
+            .von_mises
+            .iter()
+            .all(|&v| (v - vm).abs() < 1e-12 * vm)
+    );
     assert!(fields.j.iter().all(|&x| (x - j).abs() < 1e-14));
 
     // One step from rest: node velocities are Δt f / m. Inside the block
@@ -535,7 +537,7 @@ fn snow_clamps_singular_values_and_keeps_the_total_volume() {
 
 #[path = "common/mpm_scene.rs"]
 mod mpm_scene;
-use mpm_scene::{mpm3d, WeaklyCompressible};
+use mpm_scene::{WeaklyCompressible, mpm3d};
 
 /// The fluid of `benches/mpm.rs` on a 16³ grid: a block of 1,024
 /// particles collapsing under gravity between separating walls.
@@ -587,9 +589,11 @@ fn tet_mesh_seeding_is_volume_weighted() {
     let particles = &mpm.particles()[all];
     let volume: f64 = particles.iter().map(|p| p.volume).sum();
     assert!((volume - 0.5 * 0.3 * 0.2).abs() < 1e-14, "{volume}");
-    assert!(particles
-        .iter()
-        .all(|p| (p.mass - 800.0 * p.volume).abs() < 1e-15));
+    assert!(
+        particles
+            .iter()
+            .all(|p| (p.mass - 800.0 * p.volume).abs() < 1e-15)
+    );
     // About 8 particles per cell, each inside the mesh's box.
     let expected = (0.5 * 0.3 * 0.2) / (1.0f64 / 64.0).powi(3);
     assert!(
@@ -597,11 +601,11 @@ fn tet_mesh_seeding_is_volume_weighted() {
         "{}",
         particles.len()
     );
-    assert!(particles.iter().all(|p| p
-        .x
-        .iter()
-        .zip([0.7, 0.5, 0.4])
-        .all(|(&c, h)| c > 0.2 && c < h)));
+    assert!(particles.iter().all(|p| {
+        p.x.iter()
+            .zip([0.7, 0.5, 0.4])
+            .all(|(&c, h)| c > 0.2 && c < h)
+    }));
     // A flat tet is refused, naming it.
     let mut bad = mesh.clone();
     bad.tets[1] = [0, 0, 1, 2];
@@ -658,30 +662,35 @@ fn bad_input_gives_typed_errors() {
         mpm.seed_box(m, Vector3::repeat(0.5), Vector3::repeat(1.5), 2, 1.0),
         Err(Error::InvalidInput(_))
     ));
-    assert!(mpm
-        .seed_box(m, Vector3::repeat(0.2), Vector3::repeat(0.4), 2, -1.0)
-        .is_err());
+    assert!(
+        mpm.seed_box(m, Vector3::repeat(0.2), Vector3::repeat(0.4), 2, -1.0)
+            .is_err()
+    );
     let all = mpm
         .seed_box(m, Vector3::repeat(0.4), Vector3::repeat(0.6), 2, 1.0)
         .unwrap();
-    assert!(mpm
-        .set_velocities(all.clone(), |_| (
+    assert!(
+        mpm.set_velocities(all.clone(), |_| (
             Vector3::repeat(f64::NAN),
             Matrix3::zeros()
         ))
-        .is_err());
-    assert!(mpm
-        .set_velocities(0..all.end + 1, |_| (Vector3::zeros(), Matrix3::zeros()))
-        .is_err());
-    assert!(mpm
-        .set_gravity(Vector3::new(0.0, f64::INFINITY, 0.0))
-        .is_err());
-    assert!(mpm
-        .set_walls(Walls {
+        .is_err()
+    );
+    assert!(
+        mpm.set_velocities(0..all.end + 1, |_| (Vector3::zeros(), Matrix3::zeros()))
+            .is_err()
+    );
+    assert!(
+        mpm.set_gravity(Vector3::new(0.0, f64::INFINITY, 0.0))
+            .is_err()
+    );
+    assert!(
+        mpm.set_walls(Walls {
             thickness: 0,
             ..Walls::default()
         })
-        .is_err());
+        .is_err()
+    );
     assert!(Collider::sphere(-1.0, Path::Fixed(Vector3::zeros()), Condition::Slip).is_err());
     assert!(Collider::plane(Vector3::zeros(), Vector3::zeros(), Condition::Slip).is_err());
     // A J-only ψ has no shear wave but a bulk one; a ψ with no stiffness

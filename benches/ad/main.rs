@@ -42,7 +42,7 @@ mod ad {
     pub mod sym_dual2;
 }
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use ergon::energies::{Corotated, NeoHookean, StVK};
 use ergon::prelude::*;
 use nalgebra::Const;

@@ -8,7 +8,7 @@ pub mod plot;
 use clap::Parser;
 use ergon::mesh::{Field, Surface, TetMesh, VtuSeries};
 use ergon::prelude::*;
-use ergon::render::{ground_quad, Camera, Canvas};
+use ergon::render::{Camera, Canvas, ground_quad};
 use ergon::{System, Tet4};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -227,7 +227,7 @@ pub fn hinges(triangles: &[[usize; 3]]) -> Vec<[usize; 4]> {
     }
     opposite
         .iter()
-        .filter(|(&(a, b), _)| a < b)
+        .filter(|&(&(a, b), _)| a < b)
         .filter_map(|(&(a, b), &c)| opposite.get(&(b, a)).map(|&d| [a, b, c, d]))
         .collect()
 }

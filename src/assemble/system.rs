@@ -70,7 +70,7 @@
 //! # Ok::<(), ergon::Error>(())
 //! ```
 
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{Error, Result, ensure_finite};
 use crate::stencil::Stencil;
 use crate::term::{Elements, Term};
 use nalgebra::Vector3;

@@ -2,11 +2,11 @@
 //! trait so that it is compiled once (only the small adapters in
 //! `targets.rs` are monomorphized per energy).
 
-use super::report::{Discrepancy, Entry, Report, Status, Taylor, TaylorStep};
 use super::Options;
+use super::report::{Discrepancy, Entry, Report, Status, Taylor, TaylorStep};
 use crate::error::Error;
 use nalgebra::{DMatrix, DVector};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// A remainder counts as measured only above this multiple of the estimated
 /// round-off of the terms it is computed from; below, it is at round-off.
@@ -403,11 +403,7 @@ fn check_combined(
         ("Hessian", max_abs((&h_c - &p.h).iter()) / s.h),
     ];
     let (part, worst) = parts.iter().copied().fold(("energy", 0.0), |a, b| {
-        if b.1 > a.1 || b.1.is_nan() {
-            b
-        } else {
-            a
-        }
+        if b.1 > a.1 || b.1.is_nan() { b } else { a }
     });
     r.combined = Some(worst);
     found.bad.note(worst, || {

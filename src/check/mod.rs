@@ -131,7 +131,7 @@ mod targets;
 pub use report::{Comparison, Discrepancy, Entry, Report, Status, Taylor, TaylorStep};
 
 use crate::density::EnergyDensity;
-use crate::stencil::{flatten, Stencil};
+use crate::stencil::{Stencil, flatten};
 use crate::tri3::Tri3;
 use nalgebra::{Matrix2, Matrix3, SVector, Vector2, Vector3};
 use targets::{DensityTarget, StencilTarget, Tri3Target};

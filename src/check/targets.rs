@@ -5,7 +5,7 @@ use crate::ad;
 use crate::density::{EnergyDensity, EnergyDensityExt};
 use crate::evaluation::Need;
 use crate::projection::Projection;
-use crate::stencil::{unflatten, Stencil, StencilExt};
+use crate::stencil::{Stencil, StencilExt, unflatten};
 use crate::tri3::Tri3;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2, Vector3};
 
@@ -77,11 +77,7 @@ impl<M: EnergyDensity, const D: usize, const DD: usize> Target for DensityTarget
     }
     fn length_scale(&self, x: &[f64]) -> f64 {
         let m = x.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-        if m > 0.0 {
-            m
-        } else {
-            1.0
-        }
+        if m > 0.0 { m } else { 1.0 }
     }
     fn energy(&self, x: &[f64]) -> f64 {
         self.0.psi(&Self::f(x))

@@ -2,14 +2,14 @@
 //! the contact barrier, every line search capped by CCD.
 
 use super::collisions::{
-    active_pairs, max_step_over, min_squared_distance, swept_candidates_within, Pairs,
+    Pairs, active_pairs, max_step_over, min_squared_distance, swept_candidates_within,
 };
 use super::hessian::{ContactHessian, ContactHessianStats};
 use super::ipc::IpcContact;
 use super::stiffness::{initial_stiffness, stiffness_bounds, update_stiffness};
 use crate::error::{Error, Result};
 use crate::integrate::potential::{BoundPotential, IncrementalPotential, Start};
-use crate::integrator::{check_time_step, Dynamics, Integrator};
+use crate::integrator::{Dynamics, Integrator, check_time_step};
 use crate::newton::{Newton, NewtonSettings, Objective};
 use crate::projection::Projection;
 use crate::report::StepReport;
@@ -131,11 +131,7 @@ fn on_segment(x: &[f64], x0: &[f64], dx: &[f64], slack: f64) -> bool {
         dx.iter().enumerate().fold(
             (0, 0.0f64),
             |(k, m), (i, v)| {
-                if v.abs() > m {
-                    (i, v.abs())
-                } else {
-                    (k, m)
-                }
+                if v.abs() > m { (i, v.abs()) } else { (k, m) }
             },
         );
     let alpha = if big > 0.0 {

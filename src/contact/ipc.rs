@@ -3,7 +3,7 @@
 //! bound.
 
 use super::ccd::AdditiveCcd;
-use super::collisions::{self, gather, Pairs};
+use super::collisions::{self, Pairs, gather};
 use super::surface::ContactSurface;
 use crate::energies::{EdgeEdgeBarrier, PointTriangleBarrier};
 use crate::error::{Error, Result};

@@ -9,9 +9,9 @@
 //! ∂W/∂xₐ = V P gₐ,  ∂²W/∂xₐᵢ∂x_bk = V Σⱼₗ (∂Pᵢⱼ/∂F_kl) gₐⱼ g_bl.
 
 use crate::density::EnergyDensity;
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{Error, Result, ensure_finite};
 use crate::evaluation::{Evaluation, Need};
-use crate::math::{det, inverse, AssertDim, AssertSquare};
+use crate::math::{AssertDim, AssertSquare, det, inverse};
 use crate::projection::Projection;
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector};

@@ -65,8 +65,8 @@
 //! ```
 
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
-use crate::isotropic::{add_det_hessian, add_i2_hessian, add_sym_outer, Invariants};
-use crate::math::{cofactor, AssertSquare};
+use crate::isotropic::{Invariants, add_det_hessian, add_i2_hessian, add_sym_outer};
+use crate::math::{AssertSquare, cofactor};
 use crate::projection::project_symmetric;
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector, Vector3};

@@ -3,7 +3,7 @@
 
 use crate::energy::closest_point::SubspaceKernel;
 use crate::evaluation::{Evaluation, StencilEvaluation};
-use crate::projection::{project_symmetric, psd_above, Projection};
+use crate::projection::{Projection, project_symmetric, psd_above};
 use nalgebra::{SMatrix, SVector};
 
 /// (b, b′, b″) of the IPC barrier on a squared distance s with squared

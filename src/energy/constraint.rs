@@ -11,7 +11,7 @@
 //! C = √(2E) with α = 1, which reproduces E = ½ C²/α.
 
 use crate::scalar::Real;
-use crate::stencil::{flatten, unflatten, AssertCoords, Stencil, StencilExt};
+use crate::stencil::{AssertCoords, Stencil, StencilExt, flatten, unflatten};
 use nalgebra::{SVector, Vector3};
 
 /// Whether a constraint is an equality C(x) = 0 or a one-sided contact

@@ -10,7 +10,7 @@
 //! intermediate results (J, F⁻¹, ln J, …) between the energy, the gradient
 //! and the (projected) Hessian.
 
-use crate::projection::{project_symmetric, Projection};
+use crate::projection::{Projection, project_symmetric};
 use nalgebra::{SMatrix, SVector};
 
 /// What an evaluation must produce. Each level includes the ones before it:

@@ -62,10 +62,10 @@
 use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
 use crate::math::{
-    cofactor, det, finite_entries, overflow_to_inadmissible, overflow_to_infinity, AssertDim,
-    AssertSquare,
+    AssertDim, AssertSquare, cofactor, det, finite_entries, overflow_to_inadmissible,
+    overflow_to_infinity,
 };
-use crate::projection::{project_isotropic_tangent, project_symmetric, Projection, StretchHessian};
+use crate::projection::{Projection, StretchHessian, project_isotropic_tangent, project_symmetric};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 

@@ -251,11 +251,7 @@ pub fn green_strain<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> SMatrix<T,
     // BENCHMARKS.md).
     SMatrix::from_fn(|i, j| {
         let cij = f[(0, i)] * f[(0, j)] + (1..D).fold(T::zero(), |s, k| s + f[(k, i)] * f[(k, j)]);
-        if i == j {
-            (cij - 1.0) * 0.5
-        } else {
-            cij * 0.5
-        }
+        if i == j { (cij - 1.0) * 0.5 } else { cij * 0.5 }
     })
 }
 
@@ -264,11 +260,7 @@ pub fn green_strain<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> SMatrix<T,
 pub fn cauchy_strain<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> SMatrix<T, D, D> {
     SMatrix::from_fn(|i, j| {
         let s = (f[(i, j)] + f[(j, i)]) * 0.5;
-        if i == j {
-            s - 1.0
-        } else {
-            s
-        }
+        if i == j { s - 1.0 } else { s }
     })
 }
 

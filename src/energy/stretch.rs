@@ -77,8 +77,8 @@
 //! ```
 
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
-use crate::math::{det, AssertDim, AssertSquare};
-use crate::projection::{jacobi_eigen, svd3, Projection};
+use crate::math::{AssertDim, AssertSquare, det};
+use crate::projection::{Projection, jacobi_eigen, svd3};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector};
 

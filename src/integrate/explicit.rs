@@ -19,7 +19,7 @@
 use crate::assembly::Assembly;
 use crate::error::{Error, Result};
 use crate::integrator::Dynamics;
-use crate::integrator::{check_time_step, Integrator};
+use crate::integrator::{Integrator, check_time_step};
 use crate::report::StepReport;
 use crate::system::System;
 

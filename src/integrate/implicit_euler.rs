@@ -19,7 +19,7 @@ use crate::error::Result;
 pub use crate::integrate::potential::IncrementalPotential;
 use crate::integrate::potential::Start;
 pub use crate::integrator::Dynamics;
-use crate::integrator::{check_time_step, Integrator};
+use crate::integrator::{Integrator, check_time_step};
 use crate::newton::{Newton, NewtonSettings, Objective};
 use crate::report::StepReport;
 use crate::system::System;

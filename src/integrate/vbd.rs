@@ -45,7 +45,7 @@
 
 use crate::error::{Error, Result};
 use crate::integrate::potential::{IncrementalPotential, Start};
-use crate::integrator::{check_time_step, Dynamics, Integrator};
+use crate::integrator::{Dynamics, Integrator, check_time_step};
 use crate::newton::Objective;
 use crate::projection::Projection;
 use crate::report::StepReport;

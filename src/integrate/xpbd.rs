@@ -30,7 +30,7 @@
 
 use crate::constraint::{Constraint, ConstraintKind};
 use crate::error::{Error, Result};
-use crate::integrator::{check_time_step, Integrator};
+use crate::integrator::{Integrator, check_time_step};
 use crate::report::StepReport;
 use crate::system::System;
 use crate::term::gather_vertices;

@@ -22,16 +22,16 @@
 //! - [`Auto`], the default of [`crate::newton::Newton`]: Cholesky below
 //!   [`AUTO_PCG_FROM`] unknowns, inexact-Newton PCG from there.
 
+use super::Pattern;
 pub use super::block_csc::BlockCsc3;
 pub use super::block_jacobi::BlockJacobi;
-use super::Pattern;
 use crate::error::{Error, LinearSolveFailure, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
-};
 use faer::sparse::SparseColMatRef;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
 use faer::{Conj, MatMut, Side};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -456,7 +456,7 @@ pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Vec<
                 }
                 if 10 * below >= 3 * total
                     && 10 * above >= 3 * total
-                    && best.map_or(true, |(_, bc)| c < bc)
+                    && best.is_none_or(|(_, bc)| c < bc)
                 {
                     best = Some((l, c));
                 }

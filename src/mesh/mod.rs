@@ -30,15 +30,15 @@ mod vtk;
 pub use generate::{
     tet_box, tri_grid, tri_rectangle, try_tet_box, try_tri_grid, try_tri_rectangle,
 };
-pub use msh::{parse_msh, read_msh, save_msh, write_msh, Msh, MshVersion};
-pub use obj::{parse_obj, read_obj, save_obj, write_obj, Surface};
+pub use msh::{Msh, MshVersion, parse_msh, read_msh, save_msh, write_msh};
+pub use obj::{Surface, parse_obj, read_obj, save_obj, write_obj};
 pub use parse::{Format, ParseError, ParseErrorKind};
 pub use tetgen::{parse_tetgen, read_tetgen, save_tetgen, write_tetgen};
 pub use vtk::{
-    save_pvd, save_vtu, write_pvd, write_vtu, Field, FieldData, VtkCell, VtkPoint, VtuSeries,
+    Field, FieldData, VtkCell, VtkPoint, VtuSeries, save_pvd, save_vtu, write_pvd, write_vtu,
 };
 
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{Error, Result, ensure_finite};
 use nalgebra::{Vector2, Vector3};
 
 /// [`Error::NonFinite`] unless every coordinate of point `i` is finite.

@@ -1,7 +1,7 @@
 //! Gmsh `.msh` files, ASCII format versions 2 (2.0–2.2) and 4.1.
 
-use super::parse::{capacity, quote, utf8, Format, Lines, ParseError, ParseErrorKind};
-use super::{check_indices, check_positions, TetMesh, TriMesh};
+use super::parse::{Format, Lines, ParseError, ParseErrorKind, capacity, quote, utf8};
+use super::{TetMesh, TriMesh, check_indices, check_positions};
 use crate::error::Result;
 use nalgebra::Vector3;
 use std::collections::HashMap;
@@ -213,7 +213,7 @@ pub fn parse_msh(src: &str) -> Result<Msh, ParseError> {
                 elements_section(&mut lines, v4, &mut msh, &tag_index)?;
             }
             "$MeshFormat" => {
-                return Err(lines.error(ParseErrorKind::DuplicateSection("$MeshFormat")))
+                return Err(lines.error(ParseErrorKind::DuplicateSection("$MeshFormat")));
             }
             other if other.starts_with('$') && !other.starts_with("$End") => {
                 skip_section(&mut lines, other)?;
@@ -222,7 +222,7 @@ pub fn parse_msh(src: &str) -> Result<Msh, ParseError> {
                 return Err(lines.error(ParseErrorKind::UnexpectedToken {
                     expected: "a section header `$...`".into(),
                     found: quote(other),
-                }))
+                }));
             }
         }
     }
@@ -256,7 +256,7 @@ fn mesh_format(lines: &mut Lines<'_>) -> Result<bool, ParseError> {
             return Err(lines.error(ParseErrorKind::Unsupported(format!(
                 "msh version `{}` (only 2.x and 4.1)",
                 quote(version)
-            ))))
+            ))));
         }
     };
     match file_type {
@@ -264,13 +264,13 @@ fn mesh_format(lines: &mut Lines<'_>) -> Result<bool, ParseError> {
         "1" => {
             return Err(lines.error(ParseErrorKind::Unsupported(
                 "binary msh (only ASCII)".into(),
-            )))
+            )));
         }
         other => {
             return Err(lines.error(ParseErrorKind::InvalidValue {
                 what: "file type",
                 found: quote(other),
-            }))
+            }));
         }
     }
     lines.count(data_size)?;
@@ -484,7 +484,7 @@ fn nodes_v4(
                 return Err(lines.error(ParseErrorKind::InvalidValue {
                     what: "parametric flag",
                     found: quote(other),
-                }))
+                }));
             }
         };
         let in_block = lines.count(in_block)?;

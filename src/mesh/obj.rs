@@ -1,7 +1,7 @@
 //! Wavefront `.obj` triangle surfaces.
 
-use super::parse::{quote, utf8, Format, Lines, ParseError, ParseErrorKind};
-use super::{check_indices, check_point, check_positions, TetMesh, TriMesh};
+use super::parse::{Format, Lines, ParseError, ParseErrorKind, quote, utf8};
+use super::{TetMesh, TriMesh, check_indices, check_point, check_positions};
 use crate::error::{Error, Result};
 use nalgebra::Vector3;
 use std::io::Write;
@@ -122,7 +122,7 @@ pub fn parse_obj(src: &str) -> Result<TriMesh, ParseError> {
                 return Err(lines.error(ParseErrorKind::UnexpectedToken {
                     expected: "an OBJ statement".into(),
                     found: quote(other),
-                }))
+                }));
             }
         }
     }

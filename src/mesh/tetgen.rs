@@ -1,7 +1,7 @@
 //! TetGen `.node` / `.ele` files (3D, ASCII).
 
-use super::parse::{capacity, quote, utf8, Format, Lines, ParseError, ParseErrorKind};
-use super::{check_indices, check_positions, TetMesh};
+use super::parse::{Format, Lines, ParseError, ParseErrorKind, capacity, quote, utf8};
+use super::{TetMesh, check_indices, check_positions};
 use crate::error::Result;
 use nalgebra::Vector3;
 use std::ffi::OsString;
@@ -72,7 +72,7 @@ fn parse_node(src: &str) -> Result<(Vec<Vector3<f64>>, u64), ParseError> {
             return Err(lines.error(ParseErrorKind::InvalidValue {
                 what: "boundary-marker count (0 or 1)",
                 found: quote(other),
-            }))
+            }));
         }
     };
     let fields = attributes.saturating_add(4 + markers);
@@ -128,7 +128,7 @@ fn parse_ele(src: &str, count: usize, first_point: u64) -> Result<Vec<[usize; 4]
             return Err(lines.error(ParseErrorKind::InvalidValue {
                 what: "nodes per tetrahedron (4 or 10)",
                 found: quote(other),
-            }))
+            }));
         }
     };
     let attributes = match h.get(2) {

@@ -5,7 +5,7 @@
 //! on the node velocity relative to the obstacle's velocity there.
 
 use crate::energies::HalfSpaceBarrier;
-use crate::error::{ensure_finite, positive_parameter, Error, Result};
+use crate::error::{Error, Result, ensure_finite, positive_parameter};
 use nalgebra::Vector3;
 use std::sync::Arc;
 
@@ -251,11 +251,7 @@ impl Placed {
                     return v;
                 }
                 let r = r2.sqrt();
-                if r > 0.0 {
-                    d / r
-                } else {
-                    Vector3::z()
-                }
+                if r > 0.0 { d / r } else { Vector3::z() }
             }
         };
         self.condition.apply(v - self.v, &normal) + self.v

@@ -5,7 +5,7 @@
 //! parallel grid update writes disjoint slices (one block per task) and a
 //! particle's 3 × 3 × 3 stencil touches at most 8 blocks.
 
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{Error, Result, ensure_finite};
 use nalgebra::Vector3;
 
 /// Nodes per block edge. A particle of block `b` (its stencil's lowest node

@@ -80,7 +80,7 @@ impl Mpm {
         let points: Vec<Vector3<f64>> = self
             .particles()
             .iter()
-            .filter(|p| material.map_or(true, |m| p.material == m))
+            .filter(|p| material.is_none_or(|m| p.material == m))
             .map(|p| p.x)
             .collect();
         let (vertices, triangles) = splats(camera, &points, radius);

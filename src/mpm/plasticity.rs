@@ -1,7 +1,7 @@
 //! Plasticity: the hook that splits the trial deformation gradient into its
 //! elastic part (kept in the particle) and a plastic state.
 
-use crate::error::{positive_parameter, Error, Result};
+use crate::error::{Error, Result, positive_parameter};
 use nalgebra::{Matrix3, Vector3};
 
 /// A plasticity model: after the elastic update F ← (I + Δt C) F, MPM calls

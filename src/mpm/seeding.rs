@@ -4,7 +4,7 @@
 
 use super::particles::Particle;
 use super::stepper::Mpm;
-use crate::error::{ensure_finite, positive_parameter, Error, Result};
+use crate::error::{Error, Result, ensure_finite, positive_parameter};
 use crate::mesh::TetMesh;
 use nalgebra::{Matrix3, Vector3};
 use std::ops::Range;

@@ -2,12 +2,12 @@
 //! explicit step.
 
 use super::boundary::{Collider, Placed, Walls};
-use super::grid::{Grid, Node, BLOCK, BLOCK3, HALO, HALO3};
+use super::grid::{BLOCK, BLOCK3, Grid, HALO, HALO3, Node};
 use super::material::ParticleMaterial;
 use super::particles::Particle;
 use super::timestep::{Cfl, StepReport};
 use super::transfer::{gather, scatter};
-use crate::error::{ensure_finite, Error, Result};
+use crate::error::{Error, Result, ensure_finite};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicU32;
@@ -666,7 +666,7 @@ const PREFETCH_AHEAD: usize = 4;
 fn prefetch<T>(x: &T) {
     #[cfg(target_arch = "x86_64")]
     {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
         let p = (x as *const T).cast::<i8>();
         for offset in (0..std::mem::size_of::<T>()).step_by(64) {
             // SAFETY: a prefetch never faults and changes no memory; the

@@ -9,7 +9,7 @@
 //! Selle, Teran, Stomakhin, "The Affine Particle-In-Cell Method" (SIGGRAPH
 //! 2015), for the affine transfers and D = Δx²/4 I.
 
-use super::grid::{Node, BLOCK, HALO, HALO3};
+use super::grid::{BLOCK, HALO, HALO3, Node};
 use super::particles::Particle;
 use nalgebra::{Matrix3, Vector3};
 
@@ -260,11 +260,12 @@ mod tests {
                 scatter_kernel(&mut a, local, &fx, &p, &tau, 1e-3, 0.05);
                 // SAFETY: AVX2 checked above.
                 unsafe { avx2_kernels::scatter(&mut b, local, &fx, &p, &tau, 1e-3, 0.05) };
-                assert!(a
-                    .iter()
-                    .flatten()
-                    .zip(b.iter().flatten())
-                    .all(|(x, y)| x.to_bits() == y.to_bits()));
+                assert!(
+                    a.iter()
+                        .flatten()
+                        .zip(b.iter().flatten())
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                );
                 assert_ne!(a, <[Node; HALO3]>::try_from(nodes.clone()).unwrap());
                 // A gather over the footprint as a 6³ grid.
                 let index = [0, 1, 2]
@@ -273,11 +274,12 @@ mod tests {
                 let g = gather_kernel(&nodes, index, &w);
                 // SAFETY: AVX2 checked above.
                 let h = unsafe { avx2_kernels::gather(&nodes, index, &w) };
-                assert!(g
-                    .iter()
-                    .flatten()
-                    .zip(h.iter().flatten())
-                    .all(|(x, y)| x.to_bits() == y.to_bits()));
+                assert!(
+                    g.iter()
+                        .flatten()
+                        .zip(h.iter().flatten())
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                );
             }
         }
     }

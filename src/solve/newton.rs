@@ -358,11 +358,7 @@ impl Newton {
             } else {
                 // NaN admits no step (f64::min would turn it into 1).
                 let bound = objective.max_step(z, &self.d);
-                if bound.is_nan() {
-                    0.0
-                } else {
-                    bound.min(1.0)
-                }
+                if bound.is_nan() { 0.0 } else { bound.min(1.0) }
             };
             let result = if gradient_norm == 0.0 || (at_roundoff && !converged) {
                 LineSearchResult {

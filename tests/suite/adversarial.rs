@@ -458,12 +458,14 @@ fn solver_settings_are_validated_where_they_enter() {
         }
     }
     assert!(LineSearch::default().validate().is_ok());
-    assert!(LineSearch {
-        max_step: 0.1,
-        ..Default::default()
-    }
-    .validate()
-    .is_ok());
+    assert!(
+        LineSearch {
+            max_step: 0.1,
+            ..Default::default()
+        }
+        .validate()
+        .is_ok()
+    );
 
     for eps in [f64::NAN, -1.0, f64::INFINITY] {
         match Projection::Clamp(eps).validate() {
@@ -499,9 +501,9 @@ fn solver_settings_are_validated_where_they_enter() {
 
 #[test]
 fn xpbd_reports_its_residual_honestly() {
+    use ergon::System;
     use ergon::integrator::Integrator;
     use ergon::xpbd::Xpbd;
-    use ergon::System;
     match Xpbd::new(1, 1).with_tolerance(f64::NAN) {
         Err(Error::InvalidParameter {
             name: "tolerance", ..
@@ -627,7 +629,7 @@ fn generators_check_sizes_before_allocating() {
 
 #[test]
 fn write_errors_name_the_path() {
-    use ergon::mesh::{save_msh, save_obj, save_vtu, MshVersion};
+    use ergon::mesh::{MshVersion, save_msh, save_obj, save_vtu};
     use std::path::Path;
     if !Path::new("/dev/full").exists() {
         return;
@@ -669,9 +671,9 @@ fn write_errors_name_the_path() {
 
 #[test]
 fn system_inputs_are_checked() {
-    use ergon::integrator::{check_time_step, Integrator};
-    use ergon::linearized_implicit_euler::LinearizedImplicitEuler;
     use ergon::System;
+    use ergon::integrator::{Integrator, check_time_step};
+    use ergon::linearized_implicit_euler::LinearizedImplicitEuler;
     let mut sys = System::new();
     sys.add_particles(&[Vector3::zeros(), Vector3::x()], 1.0)
         .unwrap();

@@ -6,6 +6,7 @@
 //! switch, and a per-tet fiber field (a helix) through implicit Euler,
 //! checked element by element against hand-built tets.
 
+use ergon::System;
 use ergon::ad;
 use ergon::energies::HolzapfelGasserOgden;
 use ergon::implicit_euler::ImplicitEuler;
@@ -14,7 +15,6 @@ use ergon::mesh::tet_box;
 use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::quasi_static::QuasiStatic;
-use ergon::System;
 use proptest::prelude::*;
 
 use crate::common::deformation::{deformation2, deformation3};
@@ -413,14 +413,16 @@ fn per_element_builders_report_errors_and_add_nothing() {
     ));
     assert_eq!(sys.num_vertices(), 0);
     assert!(sys.terms().is_empty());
-    assert!(sys
-        .add_tet_mesh_per_element("m", &mesh, -1.0, |_| Ok(base))
-        .is_err());
+    assert!(
+        sys.add_tet_mesh_per_element("m", &mesh, -1.0, |_| Ok(base))
+            .is_err()
+    );
     let range = sys.add_vertices(&mesh.vertices).unwrap();
     let few = vec![base; 2];
-    assert!(sys
-        .add_tets_with_materials("m", &mesh.tets, 1000.0, &few)
-        .is_err());
+    assert!(
+        sys.add_tets_with_materials("m", &mesh.tets, 1000.0, &few)
+            .is_err()
+    );
     let bad = vec![[0, 1, 2, 999]];
     assert!(matches!(
         sys.add_tets_with_materials("m", &bad, 1000.0, &[base]),

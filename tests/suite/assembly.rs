@@ -4,7 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use crate::common::{deform, Anchor, Spring};
+use crate::common::{Anchor, Spring, deform};
 use ergon::assembly::Assembly;
 use ergon::energies::NeoHookean;
 use ergon::mesh::tet_box;

@@ -1,13 +1,13 @@
 //! `ergon::check`: every built-in passes, planted bugs fail with a report
 //! that names the wrong entry, and bad energies are reported, not panicked on.
 
+use ergon::Tri3;
 use ergon::check::{self, Options, Report, Status};
 use ergon::energies::{
     Arap, Corotated, LinearElastic, MooneyRivlin, NeoHookean, StVK, StableNeoHookean,
 };
 use ergon::prelude::*;
 use ergon::stencil::flatten;
-use ergon::Tri3;
 
 fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.3).unwrap()
@@ -217,11 +217,7 @@ impl EnergyDensity for VolumeSpring {
 fn argmax_abs(v: impl Iterator<Item = f64>) -> usize {
     v.enumerate()
         .fold((0, -1.0), |(bi, bv), (i, x)| {
-            if x.abs() > bv {
-                (i, x.abs())
-            } else {
-                (bi, bv)
-            }
+            if x.abs() > bv { (i, x.abs()) } else { (bi, bv) }
         })
         .0
 }

@@ -5,7 +5,7 @@
 
 use ergon::ad;
 use ergon::check;
-use ergon::contact::closest_point::{edge_edge_type, point_triangle_type, DistanceType};
+use ergon::contact::closest_point::{DistanceType, edge_edge_type, point_triangle_type};
 use ergon::energies::{
     EdgeEdgeBarrier, EdgeEdgeDistance, PointTriangleBarrier, PointTriangleDistance,
 };
@@ -552,13 +552,13 @@ fn additive_ccd_separating_and_static_pairs() {
 // Simulations
 // ---------------------------------------------------------------------------
 
+use ergon::System;
 use ergon::contact::intersection::first_intersection;
 use ergon::contact::{ContactEuler, ContactSurface, IpcContact};
 use ergon::energies::{Area, DihedralBending, Distance, HalfSpaceBarrier, NeoHookean};
 use ergon::integrator::Integrator;
-use ergon::mesh::{tet_box, tri_grid, TetMesh};
+use ergon::mesh::{TetMesh, tet_box, tri_grid};
 use ergon::newton::NewtonSettings;
-use ergon::System;
 use std::sync::{Arc, Mutex};
 
 /// Blocks of `n`³ × 6 tets, edge `size`, lower corners at `corners`, as one

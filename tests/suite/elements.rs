@@ -14,11 +14,11 @@
 //! - typed errors for degenerate or non-finite rest positions.
 
 use crate::report_gaps::{length_scale, worst_gap};
+use ergon::Tri3;
 use ergon::ad;
 use ergon::check::{self, Options, Report};
 use ergon::energies::*;
 use ergon::prelude::*;
-use ergon::Tri3;
 use nalgebra::{DMatrix, Rotation3, Unit};
 
 // ---------------------------------------------------------------------------

@@ -4,6 +4,7 @@
 //! invariant-space chain rule — Newton takes the same iterates, to
 //! round-off.
 
+use ergon::System;
 use ergon::ad::AdOnly;
 use ergon::energies::{NeoHookean, Spring};
 use ergon::implicit_euler::ImplicitEuler;
@@ -12,7 +13,6 @@ use ergon::mesh::tet_box;
 use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::report::NewtonReport;
-use ergon::System;
 
 use crate::common::invariant_models::NeoHookeanInv;
 

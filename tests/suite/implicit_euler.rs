@@ -1,7 +1,7 @@
 //! Implicit Euler: conservation in free flight, the discrete parabola under
 //! gravity, robustness at large steps, Dirichlet and barrier terms.
 
-use crate::common::{deform, GroundBarrier};
+use crate::common::{GroundBarrier, deform};
 use ergon::energies::NeoHookean;
 use ergon::implicit_euler::ImplicitEuler;
 use ergon::integrator::Integrator;

@@ -3,6 +3,7 @@
 //! oscillator, an independent re-derivation of a nonlinear spring chain,
 //! and conservation of momentum.
 
+use ergon::System;
 use ergon::energies::{Anchor, Distance, NeoHookean, Spring};
 use ergon::explicit::{RungeKutta, SymplecticEuler};
 use ergon::implicit_euler::{Dynamics, ImplicitEuler};
@@ -13,7 +14,6 @@ use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::projection::Projection;
 use ergon::xpbd::Xpbd;
-use ergon::System;
 use nalgebra::Matrix2;
 
 /// E = k/2 y²: the lecture's penalty spring holding a particle on the x-axis.

@@ -12,7 +12,7 @@ use ergon::prelude::*;
 use proptest::prelude::*;
 
 use crate::common::deformation::{deformation2, deformation3};
-use crate::common::invariant_models::{linear_tangent, NeoHookeanInv, StVKInv};
+use crate::common::invariant_models::{NeoHookeanInv, StVKInv, linear_tangent};
 
 fn lame() -> Lame {
     Lame::from_young_poisson(2.5e3, 0.37).expect("valid")

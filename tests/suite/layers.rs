@@ -617,7 +617,9 @@ fn the_crate_follows_its_layer_table_and_its_folder_graph_has_no_cycle() {
         println!("  excused: {e}");
     }
     for e in &out.unused_exceptions {
-        println!("  NOTE: the known exception {e} is no longer needed: delete it from tests/suite/layers.rs");
+        println!(
+            "  NOTE: the known exception {e} is no longer needed: delete it from tests/suite/layers.rs"
+        );
     }
     assert!(
         out.violations.is_empty() && out.cycles.is_empty(),

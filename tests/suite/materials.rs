@@ -56,11 +56,7 @@ fn rel_err<const R: usize, const C: usize>(
 }
 
 fn delta(i: usize, j: usize) -> f64 {
-    if i == j {
-        1.0
-    } else {
-        0.0
-    }
+    if i == j { 1.0 } else { 0.0 }
 }
 
 /// The `DD × DD` matrix of X ↦ R X acting on column-major `vec(X)`: I ⊗ R.

@@ -2,13 +2,13 @@
 //! written by Gmsh 4.8.4 and TetGen 1.5.0 (tests/data/mesh/), and malformed
 //! files, each of which must give a typed error with the right line number.
 
+use ergon::Error;
 use ergon::mesh::{
+    Field, Format, MshVersion, ParseError, ParseErrorKind, Surface, TetMesh, TriMesh, VtuSeries,
     parse_msh, parse_obj, parse_tetgen, read_msh, read_obj, read_tetgen, save_msh, save_obj,
     save_tetgen, tet_box, tri_grid, tri_rectangle, write_msh, write_obj, write_pvd, write_tetgen,
-    write_vtu, Field, Format, MshVersion, ParseError, ParseErrorKind, Surface, TetMesh, TriMesh,
-    VtuSeries,
+    write_vtu,
 };
-use ergon::Error;
 use nalgebra::{Matrix3, Vector2, Vector3};
 use proptest::prelude::*;
 use std::cell::{Cell, RefCell};

@@ -1,7 +1,7 @@
 //! Newton's method: quadratic convergence, the lecture's particle-on-line,
 //! linear solvers and their fallbacks.
 
-use crate::common::{deform, LineSpring};
+use crate::common::{LineSpring, deform};
 use ergon::energies::NeoHookean;
 use ergon::energies::Spring;
 use ergon::implicit_euler::{Dynamics, ImplicitEuler};
@@ -307,7 +307,7 @@ fn invalid_time_step_and_state_are_typed_errors() {
 
 #[test]
 fn nested_dissection_is_a_permutation_and_cholesky_orderings_agree() {
-    use ergon::linear_solver::{nested_dissection, FillOrdering};
+    use ergon::linear_solver::{FillOrdering, nested_dissection};
     // Two disconnected 1D chains of 300 nodes plus an isolated node.
     let n = 601;
     let mut t = Vec::new();

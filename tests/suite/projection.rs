@@ -2,11 +2,11 @@
 //! the numeric projection of their tangents; the numeric projection itself;
 //! projected element Hessians.
 
+use ergon::Tet4;
 use ergon::energies::{Arap, Corotated, LinearElastic, NeoHookean, StVK, StableNeoHookean};
 use ergon::math::eigenvalues_within3;
 use ergon::prelude::*;
 use ergon::projection::{jacobi_eigen, project_symmetric, svd3};
-use ergon::Tet4;
 
 /// Deformation gradients: near rest, stretched, compressed, sheared,
 /// rotated, strongly compressed along one axis (indefinite tangents).

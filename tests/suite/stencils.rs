@@ -48,11 +48,7 @@ fn rel_err<'a>(
         .into_iter()
         .zip(b)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    if diff == 0.0 {
-        0.0
-    } else {
-        diff / scale
-    }
+    if diff == 0.0 { 0.0 } else { diff / scale }
 }
 
 /// The derivatives of `s` at `x`, by [`ergon::check`] plus what it does not

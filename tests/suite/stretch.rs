@@ -5,6 +5,7 @@
 //! analytic projection against the numeric one; the rest tangent; one
 //! Newton solve per built-in.
 
+use ergon::System;
 use ergon::ad;
 use ergon::energies::{Ogden, SymmetricDirichlet};
 use ergon::mesh::tet_box;
@@ -12,7 +13,6 @@ use ergon::newton::NewtonSettings;
 use ergon::prelude::*;
 use ergon::quasi_static::QuasiStatic;
 use ergon::stretch::signed_svd;
-use ergon::System;
 use proptest::prelude::*;
 
 use crate::common::deformation::{self, deformation2, deformation3, rotation3};

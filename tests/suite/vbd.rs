@@ -195,7 +195,7 @@ fn bad_settings_are_typed_errors_and_leave_the_system_unchanged() {
 #[test]
 fn vertex_blocks_are_the_diagonal_blocks_of_the_fused_element_hessian() {
     use ergon::energies::StVK;
-    use ergon::term::{packed_index, packed_len, Elements, Term};
+    use ergon::term::{Elements, Term, packed_index, packed_len};
     // A spring (default: blocks of `evaluate`) and tets with the
     // hand-coded per-vertex path, at a state where StVK is indefinite
     // (compressed), with and without projection.
