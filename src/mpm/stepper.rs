@@ -601,6 +601,12 @@ impl Mpm {
 
     /// G2P: velocities, affine matrices, F, plasticity, positions. Returns
     /// the largest particle speed and wave speed after the step.
+    ///
+    /// Runs block by block in the sort's order, like the P2G: a block's
+    /// particles all read the same 6³ nodes, which stay in the cache, where
+    /// the user's order would read 27 nodes from anywhere in the grid per
+    /// particle. Each particle is still updated on its own, so the order
+    /// changes no bits.
     #[inline(never)]
     fn g2p(&mut self, dt: f64) -> (f64, f64) {
         let grid = &self.grid;
@@ -608,32 +614,73 @@ impl Mpm {
         let dx = grid.dx();
         let nodes = &grid.nodes;
         let materials = &self.materials;
-        self.particles
-            .par_iter_mut()
-            .zip(self.scratch.stencil.par_iter())
-            .with_min_len(256)
-            .map(|(p, (base, fx))| {
-                // Storage offset of node base + t along each axis.
-                let mut index = [[0; 3]; 3];
-                for (a, ia) in index.iter_mut().enumerate() {
-                    for (t, it) in ia.iter_mut().enumerate() {
-                        let i = base[a] + t;
-                        *it = (i / BLOCK) * bs[a] + (i % BLOCK) * ls[a];
+        let s = &self.scratch;
+        let (order, start, stencil) = (&s.order, &s.start, &s.stencil);
+        let particles = Disjoint(self.particles.as_mut_ptr());
+        let n = self.particles.len();
+        s.active
+            .par_iter()
+            .map(|&b| {
+                let list = &order[start[b as usize] as usize..start[b as usize + 1] as usize];
+                let mut speeds = (0.0, 0.0);
+                for (k, p) in list.iter().enumerate() {
+                    if let Some(next) = list.get(k + PREFETCH_AHEAD) {
+                        let next = next.load(Relaxed) as usize;
+                        prefetch(particles.at(next));
+                        prefetch(&stencil[next]);
                     }
+                    let i = p.load(Relaxed) as usize;
+                    assert!(i < n);
+                    // SAFETY: `order` is a permutation of 0..n (the counting
+                    // sort places every particle in exactly one slot) and the
+                    // blocks' lists are disjoint slices of it, so particle `i`
+                    // is reached by this iteration only: no other reference
+                    // to it exists while this one lives. `i` < n was checked.
+                    let p = unsafe { &mut *particles.at(i) };
+                    let (base, fx) = &stencil[i];
+                    // Storage offset of node base + t along each axis.
+                    let mut index = [[0; 3]; 3];
+                    for (a, ia) in index.iter_mut().enumerate() {
+                        for (t, it) in ia.iter_mut().enumerate() {
+                            let i = base[a] + t;
+                            *it = (i / BLOCK) * bs[a] + (i % BLOCK) * ls[a];
+                        }
+                    }
+                    let (v, c) = gather(nodes, index, fx, dx);
+                    let material = materials[p.material as usize].as_ref();
+                    p.v = v;
+                    p.c = c;
+                    let mut f = (Matrix3::identity() + c * dt) * p.f;
+                    material.project(&mut f, &mut p.plastic);
+                    p.f = f;
+                    p.x += v * dt;
+                    speeds = max2(speeds, speeds_of(p, material));
                 }
-                let (v, c) = gather(nodes, index, fx, dx);
-                let material = materials[p.material as usize].as_ref();
-                p.v = v;
-                p.c = c;
-                let mut f = (Matrix3::identity() + c * dt) * p.f;
-                material.project(&mut f, &mut p.plastic);
-                p.f = f;
-                p.x += v * dt;
-                speeds_of(p, material)
+                speeds
             })
             .reduce(|| (0.0, 0.0), max2)
     }
 }
+
+/// The particles' storage, shared by the G2P's blocks, each of which
+/// updates only its own particles (see [`Mpm::g2p`]).
+#[derive(Clone, Copy)]
+struct Disjoint(*mut Particle);
+
+impl Disjoint {
+    /// The address of particle `i` (computing it is safe; dereferencing it
+    /// is not).
+    #[inline(always)]
+    fn at(self, i: usize) -> *mut Particle {
+        self.0.wrapping_add(i)
+    }
+}
+
+// SAFETY: the pointer is only dereferenced at indices that one task owns
+// alone (the G2P's SAFETY comment), and `Particle` is `Send`.
+unsafe impl Send for Disjoint {}
+// SAFETY: as for `Send`: no two tasks reach the same particle.
+unsafe impl Sync for Disjoint {}
 
 /// The plain-number geometry of a grid, shared by the parallel update.
 #[derive(Clone, Copy)]
@@ -661,17 +708,18 @@ impl GridGeometry {
 /// How many particles ahead the P2G prefetches.
 const PREFETCH_AHEAD: usize = 4;
 
-/// Hints the CPU to load `x` into the cache (every 64-byte line of it).
+/// Hints the CPU to load the `T` at `x` into the cache (every 64-byte
+/// line of it). Any address is allowed: a prefetch never faults.
 #[inline(always)]
-fn prefetch<T>(x: &T) {
+fn prefetch<T>(x: *const T) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let p = (x as *const T).cast::<i8>();
+        let p = x.cast::<i8>();
         for offset in (0..std::mem::size_of::<T>()).step_by(64) {
-            // SAFETY: a prefetch never faults and changes no memory; the
-            // address is inside `x`.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(offset)) };
+            // SAFETY: a prefetch never faults, reads nothing into the
+            // program and changes no memory, whatever the address.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset)) };
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
