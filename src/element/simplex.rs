@@ -130,13 +130,15 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
     }
 
     /// ∂²W/∂x² = V Bᵀ A B for the tangent A = ∂P/∂F, exploiting the
-    /// structure of B instead of forming it. Column (b, k) of H, b ≥ 1, is
-    /// w = V Σ_l g_b[l] A[:, vec(e_k e_lᵀ)] (a combination of D contiguous
-    /// columns of A) reshaped to the D × D matrix W, then H_cb[:, k] = W g_c
-    /// for every vertex c; vertex 0's columns follow from translation
-    /// invariance, H[:, (0, k)] = −Σ_{b≥1} H[:, (b, k)]. Every step runs
-    /// down contiguous columns. The lower triangle is then mirrored, so the
-    /// result is exactly symmetric.
+    /// structure of B instead of forming it. Block (c, b) of H is
+    /// H_cb[i, k] = V Σ_{j,l} g_c[j] A[i + D j, k + D l] g_b[l]. For b ≥ 1,
+    /// the D columns w_k = V Σ_l g_b[l] A[:, k + D l] (combinations of
+    /// contiguous columns of A) give H_cb[:, k] = W_k g_c, W_k the D × D
+    /// reshape of w_k: computed for the lower blocks c ≥ b ≥ 1 only. Vertex
+    /// 0's blocks follow from translation invariance (every block row and
+    /// column sums to zero): H_b0 = −Σ_{c≥1} H_bc, then H_00 = −Σ_{b≥1}
+    /// H_b0. The lower triangle is then mirrored, so the result is exactly
+    /// symmetric.
     #[inline]
     pub fn hessian<const DD: usize, const K: usize>(
         &self,
@@ -153,7 +155,8 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
                     w.axpy(gb[l], &a.column(k + D * l), 1.0);
                 }
                 let mut column = h.column_mut(D * b + k);
-                for (c, gc) in self.grads.iter().enumerate() {
+                for c in b..N {
+                    let gc = &self.grads[c];
                     for i in 0..D {
                         column[D * c + i] =
                             (1..D).fold(w[i] * gc[0], |s, j| s + w[i + D * j] * gc[j]);
@@ -161,9 +164,24 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
                 }
             }
         }
+        // H_bc for b, c ≥ 1 from the lower blocks.
+        let block = |h: &SMatrix<f64, K, K>, b: usize, c: usize, i: usize, k: usize| {
+            if c <= b {
+                h[(D * b + i, D * c + k)]
+            } else {
+                h[(D * c + k, D * b + i)]
+            }
+        };
+        for b in 1..N {
+            for k in 0..D {
+                for i in 0..D {
+                    h[(D * b + i, k)] = -(1..N).fold(0.0, |s, c| s + block(&h, b, c, i, k));
+                }
+            }
+        }
         for k in 0..D {
-            for r in 0..K {
-                h[(r, k)] = -(1..N).fold(0.0, |s, b| s + h[(r, D * b + k)]);
+            for i in k..D {
+                h[(i, k)] = -(1..N).fold(0.0, |s, b| s + h[(D * b + i, k)]);
             }
         }
         for c in 0..K {
