@@ -139,8 +139,35 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
     /// column sums to zero): H_b0 = −Σ_{c≥1} H_bc, then H_00 = −Σ_{b≥1}
     /// H_b0. The lower triangle is then mirrored, so the result is exactly
     /// symmetric.
+    ///
+    /// Runs an AVX2 build of the same code where the CPU has AVX2 (no FMA:
+    /// the same operations in the same order, so the same bits).
     #[inline]
     pub fn hessian<const DD: usize, const K: usize>(
+        &self,
+        a: &SMatrix<f64, DD, DD>,
+    ) -> SMatrix<f64, K, K> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.hessian_avx2(a) };
+        }
+        self.hessian_kernel(a)
+    }
+
+    /// [`Self::hessian`] compiled with AVX2 enabled.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn hessian_avx2<const DD: usize, const K: usize>(
+        &self,
+        a: &SMatrix<f64, DD, DD>,
+    ) -> SMatrix<f64, K, K> {
+        self.hessian_kernel(a)
+    }
+
+    /// The body of [`Self::hessian`], compiled into each of its builds.
+    #[inline(always)]
+    fn hessian_kernel<const DD: usize, const K: usize>(
         &self,
         a: &SMatrix<f64, DD, DD>,
     ) -> SMatrix<f64, K, K> {
@@ -190,5 +217,75 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
             }
         }
         h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Vector2, Vector3};
+
+    /// Values in [−0.5, 0.5) from a xorshift generator.
+    fn sampler(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed | 1;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
+    #[test]
+    fn every_build_of_the_hessian_gives_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            for seed in 1..40u64 {
+                let mut next = sampler(seed);
+                let tet = Simplex::<3, 4>::new(&[
+                    Vector3::zeros(),
+                    Vector3::new(1.0 + next(), next(), next()),
+                    Vector3::new(next(), 1.0 + next(), next()),
+                    Vector3::new(next(), next(), 1.0 + next()),
+                ])
+                .unwrap();
+                let a = SMatrix::<f64, 9, 9>::from_fn(|_, _| next());
+                let a = a + a.transpose();
+                let base: SMatrix<f64, 12, 12> = tet.hessian_kernel(&a);
+                // SAFETY: AVX2 checked above.
+                let avx2: SMatrix<f64, 12, 12> = unsafe { tet.hessian_avx2(&a) };
+                assert!(
+                    base.iter()
+                        .zip(avx2.iter())
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                );
+                // The blocks against V Bᵀ A B formed explicitly (B: vec(∂F/∂x)).
+                let b = SMatrix::<f64, 9, 12>::from_fn(|r, c| {
+                    let (i, j) = (r % 3, r / 3);
+                    let (vertex, k) = (c / 3, c % 3);
+                    if i == k { tet.grads[vertex][j] } else { 0.0 }
+                });
+                let explicit = b.transpose() * a * b * tet.measure;
+                assert!((base - explicit).norm() <= 1e-12 * explicit.norm());
+                assert_eq!(base, base.transpose());
+
+                let tri = Simplex::<2, 3>::new(&[
+                    Vector2::zeros(),
+                    Vector2::new(1.0 + next(), next()),
+                    Vector2::new(next(), 1.0 + next()),
+                ])
+                .unwrap();
+                let a2 = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
+                let a2 = a2 + a2.transpose();
+                let base: SMatrix<f64, 6, 6> = tri.hessian_kernel(&a2);
+                // SAFETY: AVX2 checked above.
+                let avx2: SMatrix<f64, 6, 6> = unsafe { tri.hessian_avx2(&a2) };
+                assert!(
+                    base.iter()
+                        .zip(avx2.iter())
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                );
+            }
+        }
     }
 }
