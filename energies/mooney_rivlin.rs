@@ -84,7 +84,11 @@ impl IsotropicDensity for MooneyRivlin {
         } else {
             (inv.i1 + 1.0, inv.i2 + inv.i1)
         };
-        let j23 = j.powf(-2.0 / 3.0);
+        // J^{−2/3} as (J^{−1/3})²: num-dual's `powf` builds its value from
+        // J^{n−3} (here J^{−11/3}), which underflows at J ≈ 10⁸⁴ while
+        // J^{−2/3} is still an ordinary number.
+        let j13 = j.cbrt().recip();
+        let j23 = j13 * j13;
         (i1 * j23 - 3.0) * self.c10
             + (i2 * j23 * j23 - 3.0) * self.c01
             + (j - 1.0) * (j - 1.0) * (0.5 * self.kappa)

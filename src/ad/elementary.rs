@@ -23,9 +23,11 @@ macro_rules! second_order_functions {
                 2 => *self * *self,
                 _ => {
                     let x = self.re;
-                    let p3 = x.powi(n - 3);
                     let nf = f64::from(n);
-                    self.$unary(p3 * x * x * x, nf * p3 * x * x, nf * (nf - 1.0) * p3 * x)
+                    let f0 = x.powi(n);
+                    let (f1, f2) =
+                        $crate::ad::elementary::power_derivatives(x, f0, nf, |m| x.powi(m as i32));
+                    self.$unary(f0, f1, f2)
                 }
             }
         }
@@ -40,8 +42,9 @@ macro_rules! second_order_functions {
                 *self * *self
             } else {
                 let x = self.re;
-                let p3 = x.powf(n - 3.0);
-                self.$unary(p3 * x * x * x, n * p3 * x * x, n * (n - 1.0) * p3 * x)
+                let f0 = x.powf(n);
+                let (f1, f2) = $crate::ad::elementary::power_derivatives(x, f0, n, |m| x.powf(m));
+                self.$unary(f0, f1, f2)
             }
         }
 
@@ -233,3 +236,19 @@ macro_rules! second_order_functions {
 }
 
 pub(crate) use second_order_functions;
+
+/// φ′(x) and φ″(x) of φ(x) = xⁿ, given f0 = xⁿ: n f0 / x and (n − 1) φ′ / x
+/// while f0 and x are normal numbers, otherwise each power on its own
+/// (`pow(m)` = xᵐ). The textbook form x^{n−3}·x·x·x (num-dual's) loses every
+/// digit of the value and its derivatives once x^{n−3} leaves f64's range,
+/// which happens for J^{−2/3} at J ≈ 10⁸⁸ although J^{−2/3} itself is an
+/// ordinary number.
+#[inline]
+pub(crate) fn power_derivatives(x: f64, f0: f64, n: f64, pow: impl Fn(f64) -> f64) -> (f64, f64) {
+    if f0.is_normal() && x.is_normal() {
+        let f1 = n * f0 / x;
+        (f1, (n - 1.0) * f1 / x)
+    } else {
+        (n * pow(n - 1.0), n * (n - 1.0) * pow(n - 2.0))
+    }
+}

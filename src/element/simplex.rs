@@ -236,6 +236,14 @@ mod tests {
         }
     }
 
+    fn assert_same_bits<const K: usize>(a: &SMatrix<f64, K, K>, b: &SMatrix<f64, K, K>) {
+        assert!(
+            a.iter()
+                .zip(b.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+        );
+    }
+
     #[test]
     fn every_build_of_the_hessian_gives_the_same_bits() {
         #[cfg(target_arch = "x86_64")]
@@ -254,11 +262,7 @@ mod tests {
                 let base: SMatrix<f64, 12, 12> = tet.hessian_kernel(&a);
                 // SAFETY: AVX2 checked above.
                 let avx2: SMatrix<f64, 12, 12> = unsafe { tet.hessian_avx2(&a) };
-                assert!(
-                    base.iter()
-                        .zip(avx2.iter())
-                        .all(|(x, y)| x.to_bits() == y.to_bits())
-                );
+                assert_same_bits(&base, &avx2);
                 // The blocks against V Bᵀ A B formed explicitly (B: vec(∂F/∂x)).
                 let b = SMatrix::<f64, 9, 12>::from_fn(|r, c| {
                     let (i, j) = (r % 3, r / 3);
@@ -280,11 +284,7 @@ mod tests {
                 let base: SMatrix<f64, 6, 6> = tri.hessian_kernel(&a2);
                 // SAFETY: AVX2 checked above.
                 let avx2: SMatrix<f64, 6, 6> = unsafe { tri.hessian_avx2(&a2) };
-                assert!(
-                    base.iter()
-                        .zip(avx2.iter())
-                        .all(|(x, y)| x.to_bits() == y.to_bits())
-                );
+                assert_same_bits(&base, &avx2);
             }
         }
     }

@@ -336,6 +336,74 @@ fn issue_cases_for_densities() {
     );
 }
 
+/// Cases the random searches above have found, kept so that they run on
+/// every build: F with entries near 10⁷³ (J ≈ 10⁸⁸), where a power built as
+/// J^{n−3}·J³ (num-dual's `powf`) underflowed and MooneyRivlin's ψ and the ψ
+/// of its Hessian request disagreed by 1.6·10⁻¹⁰.
+#[test]
+fn found_cases_for_densities() {
+    let f = Matrix3::from_column_slice(&[
+        1.0,
+        -1.0258252895926893e73,
+        1.0,
+        0.0,
+        1.0,
+        -0.0027833960161795755,
+        1.5501371523436782e16,
+        1.0,
+        8.263189255317463e69,
+    ]);
+    every_density::<3, 9>(&f).unwrap();
+}
+
+/// ψ(F)-only materials differentiate `powf` and `powi` through ergon's own
+/// AD: value, P and tangent stay accurate where x^{n−3} leaves f64's range.
+#[test]
+fn powers_keep_their_digits_at_the_ends_of_the_range() {
+    struct Power(f64);
+    impl EnergyDensity for Power {
+        fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+            f[(0, 0)].powf(self.0) + f[(1, 1)].powi(-2)
+        }
+    }
+    for (x, n) in [
+        (1e100, -2.0 / 3.0),
+        (1e-100, 2.5),
+        (1e150, 1.5),
+        (3.0, -0.5),
+    ] {
+        // y⁻² at y = 10⁷⁰: y⁻⁵ (the textbook form's) underflows to 0.
+        let y = 1e70;
+        let f = Matrix3::from_diagonal(&Vector3::new(x, y, 1.0));
+        let m = Power(n);
+        let (psi, p, a) = m.psi_stress_tangent::<3, 9>(&f);
+        // The references' exponents n − 1 and n − 2 are rounded themselves,
+        // which moves x^(n−1) by up to |ln x| ε ≈ 4·10⁻¹⁴ relative at 10¹⁵⁰:
+        // 10⁻¹² still tells a kept digit from the lost ones (an error of 1).
+        let close = |got: f64, want: f64| (got - want).abs() <= 1e-12 * want.abs();
+        let (want, dp, ddp) = (
+            x.powf(n),
+            n * x.powf(n - 1.0),
+            n * (n - 1.0) * x.powf(n - 2.0),
+        );
+        let (want2, dq, ddq) = (y.powi(-2), -2.0 * y.powi(-3), 6.0 * y.powi(-4));
+        assert!(close(psi, want + want2), "psi {psi} at x = {x}, n = {n}");
+        assert!(
+            close(p[(0, 0)], dp) && close(p[(1, 1)], dq),
+            "P {p} at x = {x}"
+        );
+        assert!(
+            close(a[(0, 0)], ddp) && close(a[(4, 4)], ddq),
+            "A {a} at x = {x}"
+        );
+        let g = m.first_piola::<3>(&f);
+        assert!(
+            close(g[(0, 0)], dp) && close(g[(1, 1)], dq),
+            "forward P {g} at x = {x}"
+        );
+    }
+}
+
 #[test]
 fn issue_cases_for_stencils() {
     let rest = [Vector3::zeros(), Vector3::x()];
