@@ -10,20 +10,7 @@ use std::path::Path;
 /// Edges that cross the table today, each waiting for a change that is under way. ONE
 /// place: delete a line when its edge is gone (the test then prints it as no longer
 /// needed). `(file, folder it may not use, why)`.
-const KNOWN_EXCEPTIONS: &[(&str, &str, &str)] = &[
-    (
-        "src/linalg/linear_solver.rs",
-        "assemble",
-        "term::deterministic_sum: the deterministic parallel sum belongs below both \
-         (issue 13, layering slips)",
-    ),
-    (
-        "src/linalg/projection.rs",
-        "energy",
-        "EnergyDensity in the projection of a material's tangent: the projection should \
-         take the stretch Hessian, not the material (issue 13, layering slips)",
-    ),
-];
+const KNOWN_EXCEPTIONS: &[(&str, &str, &str)] = &[];
 
 /// Modules every folder may use: the element-free math (`energy::math`, `energy::scalar`).
 const FREE_MATH: &[(&str, &str)] = &[("energy", "math"), ("energy", "scalar")];
