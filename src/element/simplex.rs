@@ -236,12 +236,34 @@ mod tests {
         }
     }
 
-    fn assert_same_bits<const K: usize>(a: &SMatrix<f64, K, K>, b: &SMatrix<f64, K, K>) {
+    /// The AVX2 build against the baseline bit for bit, and both against
+    /// V Bᵀ A B with B = ∂vec(F)/∂x formed explicitly, for a random symmetric A.
+    fn check_builds<const D: usize, const N: usize, const DD: usize, const K: usize>(
+        simplex: &Simplex<D, N>,
+        next: &mut impl FnMut() -> f64,
+    ) {
+        let a = SMatrix::<f64, DD, DD>::from_fn(|_, _| next());
+        let a = a + a.transpose();
+        let base: SMatrix<f64, K, K> = simplex.hessian_kernel(&a);
+        // SAFETY: the callers check that the CPU has AVX2.
+        let avx2: SMatrix<f64, K, K> = unsafe { simplex.hessian_avx2(&a) };
         assert!(
-            a.iter()
-                .zip(b.iter())
+            base.iter()
+                .zip(avx2.iter())
                 .all(|(x, y)| x.to_bits() == y.to_bits())
         );
+        let b = SMatrix::<f64, DD, K>::from_fn(|r, c| {
+            let (i, j) = (r % D, r / D);
+            let (vertex, k) = (c / D, c % D);
+            if i == k {
+                simplex.grads[vertex][j]
+            } else {
+                0.0
+            }
+        });
+        let explicit = b.transpose() * a * b * simplex.measure;
+        assert!((base - explicit).norm() <= 1e-12 * explicit.norm());
+        assert_eq!(base, base.transpose());
     }
 
     #[test]
@@ -257,34 +279,14 @@ mod tests {
                     Vector3::new(next(), next(), 1.0 + next()),
                 ])
                 .unwrap();
-                let a = SMatrix::<f64, 9, 9>::from_fn(|_, _| next());
-                let a = a + a.transpose();
-                let base: SMatrix<f64, 12, 12> = tet.hessian_kernel(&a);
-                // SAFETY: AVX2 checked above.
-                let avx2: SMatrix<f64, 12, 12> = unsafe { tet.hessian_avx2(&a) };
-                assert_same_bits(&base, &avx2);
-                // The blocks against V Bᵀ A B formed explicitly (B: vec(∂F/∂x)).
-                let b = SMatrix::<f64, 9, 12>::from_fn(|r, c| {
-                    let (i, j) = (r % 3, r / 3);
-                    let (vertex, k) = (c / 3, c % 3);
-                    if i == k { tet.grads[vertex][j] } else { 0.0 }
-                });
-                let explicit = b.transpose() * a * b * tet.measure;
-                assert!((base - explicit).norm() <= 1e-12 * explicit.norm());
-                assert_eq!(base, base.transpose());
-
+                check_builds::<3, 4, 9, 12>(&tet, &mut next);
                 let tri = Simplex::<2, 3>::new(&[
                     Vector2::zeros(),
                     Vector2::new(1.0 + next(), next()),
                     Vector2::new(next(), 1.0 + next()),
                 ])
                 .unwrap();
-                let a2 = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
-                let a2 = a2 + a2.transpose();
-                let base: SMatrix<f64, 6, 6> = tri.hessian_kernel(&a2);
-                // SAFETY: AVX2 checked above.
-                let avx2: SMatrix<f64, 6, 6> = unsafe { tri.hessian_avx2(&a2) };
-                assert_same_bits(&base, &avx2);
+                check_builds::<2, 3, 4, 6>(&tri, &mut next);
             }
         }
     }
