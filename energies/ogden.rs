@@ -8,7 +8,7 @@ use crate::prelude::*;
 /// μ̃ = Σₚ μₚ, J = σ₁σ₂σ₃,
 ///
 /// in the signed principal stretches σᵢ (a [`StretchDensity`]; |σ|^α is
-/// written (σ²)^(α/2)). The term −μ̃ (J − 1) cancels the stress of the
+/// computed as exp(α ln|σ|), see `abs_pow`). The term −μ̃ (J − 1) cancels the stress of the
 /// stretch terms at rest, so P(I) = 0 and ψ(I) = 0; the volumetric part is
 /// a polynomial in J, so ψ stays finite for inverted elements (J < 0), where
 /// κ/2 (J − 1)² pushes them back (this is not a barrier: an element can be
@@ -93,16 +93,30 @@ impl Ogden {
 impl StretchDensity for Ogden {
     fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
         let j = s.iter().fold(T::one(), |p, &x| p * x);
-        let mut psi = (j - 1.0) * (j - 1.0) * (0.5 * self.kappa) - (j - 1.0) * self.mu_sum;
+        // κ/2 (J − 1)² − μ̃ (J − 1) as one product, so that an overflowing J
+        // gives +∞ instead of ∞ − ∞.
+        let mut psi = (j - 1.0) * ((j - 1.0) * (0.5 * self.kappa) - self.mu_sum);
         for &(mu, alpha) in &self.terms {
             // Plane strain in 2D: the third stretch is 1 and adds 1.
-            let sum = s.iter().fold(T::from(3.0 - D as f64), |acc, &x| {
-                acc + (x * x).powf(0.5 * alpha)
-            });
+            let sum = s
+                .iter()
+                .fold(T::from(3.0 - D as f64), |acc, &x| acc + abs_pow(x, alpha));
             psi += (sum - 3.0) * (mu / alpha);
         }
         psi
     }
+}
+
+/// |x|^α as exp(α ln|x|). The power form (x²)^(α/2) loses its derivatives
+/// to NaN near and at 0 through num-dual's `powf` (x^{n−3}·x³: ∞·0), which
+/// the stretch derivatives go through; ln and exp keep every derivative
+/// finite down to |x| = 10⁻¹⁵⁰. Below that (a stretch no simulation means)
+/// the term is its limit at 0: 0 for α > 0, +∞ for α < 0.
+fn abs_pow<T: Real>(x: T, alpha: f64) -> T {
+    if x.re().abs() < 1e-150 {
+        return T::from(if alpha > 0.0 { 0.0 } else { f64::INFINITY });
+    }
+    (x.abs().ln() * alpha).exp()
 }
 
 impl EnergyDensity for Ogden {

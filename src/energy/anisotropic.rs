@@ -66,7 +66,9 @@
 
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
 use crate::isotropic::{Invariants, add_det_hessian, add_i2_hessian, add_sym_outer};
-use crate::math::{AssertSquare, cofactor};
+use crate::math::{
+    AssertSquare, cofactor, finite_entries, overflow_to_inadmissible, overflow_to_infinity,
+};
 use crate::projection::project_symmetric;
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -192,7 +194,11 @@ pub fn psi<M: AnisotropicDensity + ?Sized, T: Real, const D: usize>(
     m: &M,
     f: &SMatrix<T, D, D>,
 ) -> T {
-    m.psi_fibers(&FiberInvariants::of(f, &m.fibers()))
+    // For finite F, +∞ rather than NaN where an invariant or ψ̂ overflows
+    // (ln J = ∞ in −μ ln J + λ/2 ln² J), as for the isotropic family.
+    overflow_to_infinity(m.psi_fibers(&FiberInvariants::of(f, &m.fibers())), || {
+        finite_entries(f)
+    })
 }
 
 /// The invariants from the first N (5 or 7) entries of `x`.
@@ -339,7 +345,13 @@ pub fn evaluate<M: AnisotropicDensity + ?Sized, const D: usize, const DD: usize>
         Need::Energy => Evaluation::value_only(psi(m, f)),
         Need::Gradient => prepare(m, f, false).map_or_else(
             || Evaluation::value_only(psi(m, f)),
-            |p| Evaluation::with_gradient(p.psi, stress(&p)),
+            |p| {
+                let mut stress = stress(&p);
+                let psi = overflow_to_inadmissible(p.psi, &mut [stress.as_mut_slice()], || {
+                    finite_entries(f)
+                });
+                Evaluation::with_gradient(psi, stress)
+            },
         ),
         Need::Hessian(projection) => {
             let (value, gradient, t) = psi_stress_tangent::<M, D, DD>(m, f);
@@ -397,7 +409,14 @@ pub fn psi_stress_tangent<M: AnisotropicDensity + ?Sized, const D: usize, const 
             t[(r, col)] = t[(col, r)];
         }
     }
-    (pre.psi, stress(&pre), t)
+    // A stress or tangent beyond f64 at a finite ψ (near-singular F, where
+    // ∂²J/∂F² and the F⁻¹ of the invariants overflow): +∞ and zero
+    // derivatives, as every built-in.
+    let mut p = stress(&pre);
+    let psi = overflow_to_inadmissible(pre.psi, &mut [p.as_mut_slice(), t.as_mut_slice()], || {
+        finite_entries(f)
+    });
+    (psi, p, t)
 }
 
 /// H += s δᵢₖ a_j a_l on the lower triangle (s = 2ψ̂₄ gives ψ̂₄ ∂²I₄).

@@ -77,7 +77,9 @@
 //! ```
 
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
-use crate::math::{AssertDim, AssertSquare, det};
+use crate::math::{
+    AssertDim, AssertSquare, det, finite_entries, overflow_to_inadmissible, overflow_to_infinity,
+};
 use crate::projection::{Projection, jacobi_eigen, svd3};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector};
@@ -204,7 +206,11 @@ pub fn psi<M: StretchDensity + ?Sized, T: Real, const D: usize>(m: &M, f: &SMatr
     let Some(svd) = signed_svd(&f_re) else {
         return T::from(f64::NAN);
     };
-    m.psi_stretches(&stretches_for_ad(f, &svd.sigma))
+    // For finite F, +∞ rather than NaN where ψ̂ overflows, as for the
+    // isotropic family.
+    overflow_to_infinity(m.psi_stretches(&stretches_for_ad(f, &svd.sigma)), || {
+        finite_entries(f)
+    })
 }
 
 /// The signed stretches as `T`: the derivative parts from the eigenvalues
@@ -213,6 +219,11 @@ fn stretches_for_ad<T: Real, const D: usize>(
     f: &SMatrix<T, D, D>,
     sigma: &SVector<f64, D>,
 ) -> SVector<T, D> {
+    if T::NDERIV == 0 {
+        // Plain numbers: the values are all there is (the cubic below would
+        // overflow for entries of F beyond 10⁷⁷ and lose the values to NaN).
+        return sigma.map(T::from);
+    }
     let c = SMatrix::<T, D, D>::from_fn(|i, j| {
         (0..D).fold(T::zero(), |s, k| s + f[(k, i)] * f[(k, j)])
     });
@@ -326,7 +337,9 @@ pub fn evaluate<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
         if !psi.is_finite() {
             return Evaluation::value_only(psi);
         }
-        return Evaluation::with_gradient(psi, stress(&svd, &g));
+        let mut p = stress(&svd, &g);
+        let psi = overflow_to_inadmissible(psi, &mut [p.as_mut_slice()], || finite_entries(f));
+        return Evaluation::with_gradient(psi, p);
     };
     let Some(svd) = signed_svd(f) else {
         return Evaluation::value_only(f64::NAN);
@@ -335,11 +348,19 @@ pub fn evaluate<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
     if !value.is_finite() {
         return Evaluation::value_only(value);
     }
-    Evaluation {
+    let mut e: DensityEvaluation<D, DD> = Evaluation {
         value,
         gradient: stress(&svd, &g),
         hessian: tangent_from_modes(&svd, &g, &h, projection),
-    }
+    };
+    // A stress or tangent beyond f64 at a finite ψ (σ⁻⁴ of symmetric
+    // Dirichlet at σ = 10⁻¹⁰²): +∞ and zero derivatives, as every built-in.
+    e.value = overflow_to_inadmissible(
+        e.value,
+        &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
+        || finite_entries(f),
+    );
+    e
 }
 
 /// 3 × 3 (or 2 × 2) symmetric block with eigenvalues λ replaced by f(λ).

@@ -356,11 +356,18 @@ pub fn svd3(f: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
         return None;
     }
     let u0 = b0 / s0;
-    let mut b1 = b.column(1).into_owned();
-    b1 -= u0 * u0.dot(&b1);
+    // σ₁ is what is left of F v₁ after removing its u₀ part. It is rank
+    // deficiency only when that removal cancelled F v₁ to its rounding: a
+    // graded F (diag(10¹⁵, 1, 10⁻¹⁵)) has σ₁ ≤ 10⁻¹⁵ σ₀ and loses nothing.
+    // A second projection makes u₁ orthogonal to u₀ to rounding even where
+    // the first one cancelled most of F v₁.
+    let raw = b.column(1).into_owned();
+    let b1 = raw - u0 * u0.dot(&raw);
     let mut s1 = b1.norm();
-    let u1 = if s1 > 1e-300 && s1 > 1e-15 * s0 {
-        b1 / s1
+    let u1 = if s1 > 1e-300 && s1 > 1e-15 * raw.norm() {
+        let w = b1 / s1;
+        let w = w - u0 * u0.dot(&w);
+        w / w.norm()
     } else {
         // Rank ≤ 1: any unit vector orthogonal to u₀.
         s1 = 0.0;

@@ -9,8 +9,9 @@
 //! - Parameters that overflow or underflow in `Lame::from_young_poisson`.
 
 use ergon::energies::{
-    Anchor, Arap, Area, Corotated, DihedralBending, Distance, HalfSpaceBarrier, LinearElastic,
-    MooneyRivlin, NeoHookean, Spring, StVK, StableNeoHookean, VolumePreservation,
+    Anchor, Arap, Area, Corotated, DihedralBending, Distance, HalfSpaceBarrier,
+    HolzapfelGasserOgden, LinearElastic, MooneyRivlin, NeoHookean, Ogden, Spring, StVK,
+    StableNeoHookean, SymmetricDirichlet, VolumePreservation,
 };
 use ergon::prelude::*;
 use proptest::prelude::*;
@@ -100,6 +101,15 @@ fn every_density<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) -> Res
     density_rule::<_, D, DD>("Arap", &Arap::new(l), f)?;
     density_rule::<_, D, DD>("LinearElastic", &LinearElastic::new(l), f)?;
     density_rule::<_, D, DD>("MooneyRivlin", &MooneyRivlin::from_lame(l, 0.3).unwrap(), f)?;
+    density_rule::<_, D, DD>("Ogden(α = 2.5)", &Ogden::from_lame(l, 2.5).unwrap(), f)?;
+    density_rule::<_, D, DD>(
+        "SymmetricDirichlet",
+        &SymmetricDirichlet::new(l.mu).unwrap(),
+        f,
+    )?;
+    let fiber = Vector3::new(0.6, 0.8, 0.0);
+    let hgo = HolzapfelGasserOgden::new(l, l.mu, 5.0, 0.1, fiber).unwrap();
+    density_rule::<_, D, DD>("HolzapfelGasserOgden", &hgo, f)?;
     Ok(())
 }
 
@@ -337,9 +347,9 @@ fn issue_cases_for_densities() {
 }
 
 /// Cases the random searches above have found, kept so that they run on
-/// every build: F with entries near 10⁷³ (J ≈ 10⁸⁸), where a power built as
-/// J^{n−3}·J³ (num-dual's `powf`) underflowed and MooneyRivlin's ψ and the ψ
-/// of its Hessian request disagreed by 1.6·10⁻¹⁰.
+/// every build. First, F with entries near 10⁷³ (J ≈ 10⁸⁸), where a power
+/// built as J^{n−3}·J³ (num-dual's `powf`) underflowed and MooneyRivlin's ψ
+/// and the ψ of its Hessian request disagreed by 1.6·10⁻¹⁰.
 #[test]
 fn found_cases_for_densities() {
     let f = Matrix3::from_column_slice(&[
@@ -354,6 +364,26 @@ fn found_cases_for_densities() {
         8.263189255317463e69,
     ]);
     every_density::<3, 9>(&f).unwrap();
+    // Found once the stretch and fiber built-ins joined the search:
+    // - a graded F, J = 1: the SVD called σ₂ = 1 rank deficiency
+    //   (σ₂ ≤ 10⁻¹⁵ σ₁) and Ogden's ψ̂ went through 0^(n−3) to NaN;
+    // - F of all ones (rank 1): Ogden's (σ²)^(α/2) at σ = 0, ∞ · 0 again;
+    // - 10⁻¹⁰² I: symmetric Dirichlet's σ⁻⁴ overflowed with ψ finite;
+    // - 10¹⁰⁴ I: −μ ln J + λ/2 ln² J at J = ∞ (HGO, Ogden's polynomial in J).
+    let graded = Matrix3::from_diagonal(&Vector3::new(1e15, 1.0, 1e-15));
+    let svd = ergon::stretch::signed_svd(&graded).unwrap();
+    assert_eq!(svd.sigma, Vector3::new(1e15, 1.0, 1e-15));
+    for f in [
+        graded,
+        Matrix3::repeat(1.0),
+        Matrix3::identity() * 1.8680333209426525e-102,
+        Matrix3::identity() * 1.0160353941568772e104,
+    ] {
+        every_density::<3, 9>(&f).unwrap();
+    }
+    let ogden = Ogden::from_lame(lame(), 2.5).unwrap();
+    let ones = Matrix3::<f64>::repeat(1.0);
+    assert!(ogden.psi(&graded).is_finite() && ogden.psi(&ones).is_finite());
 }
 
 /// ψ(F)-only materials differentiate `powf` and `powi` through ergon's own
