@@ -11,8 +11,9 @@ use crate::prelude::*;
 /// computed as exp(α ln|σ|), see `abs_pow`). The term −μ̃ (J − 1) cancels
 /// the stress of the stretch terms at rest, so P(I) = 0 and ψ(I) = 0; the
 /// volumetric part is a polynomial in J, so ψ stays finite for inverted
-/// elements (J < 0), where κ/2 (J − 1)² pushes them back (this is not a barrier: an element can be
-/// driven through J = 0 by a large enough force). At rest the model
+/// elements (J < 0), where κ/2 (J − 1)² pushes them back (this is not a
+/// barrier: an element can be driven through J = 0 by a large enough
+/// force). At rest the model
 /// linearizes to μ = ½ Σₚ μₚαₚ and λ = κ − μ̃. Each term needs μₚαₚ > 0.
 /// A negative αₚ makes ψ = +∞ at σᵢ = 0. In 2D it is the plane-strain
 /// restriction (σ₃ = 1).
