@@ -13,8 +13,8 @@ use crate::prelude::*;
 /// volumetric part is a polynomial in J, so ψ stays finite for inverted
 /// elements (J < 0), where κ/2 (J − 1)² pushes them back (this is not a
 /// barrier: an element can be driven through J = 0 by a large enough
-/// force). At rest the model
-/// linearizes to μ = ½ Σₚ μₚαₚ and λ = κ − μ̃. Each term needs μₚαₚ > 0.
+/// force). At rest the model linearizes to μ = ½ Σₚ μₚαₚ and λ = κ − μ̃.
+/// Each term needs μₚαₚ > 0.
 /// A negative αₚ makes ψ = +∞ at σᵢ = 0. In 2D it is the plane-strain
 /// restriction (σ₃ = 1).
 ///
