@@ -148,7 +148,7 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
         a: &SMatrix<f64, DD, DD>,
     ) -> SMatrix<f64, K, K> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if crate::linalg::has_avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { self.hessian_avx2(a) };
         }
@@ -269,7 +269,7 @@ mod tests {
     #[test]
     fn every_build_of_the_hessian_gives_the_same_bits() {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if crate::linalg::has_avx2() {
             for seed in 1..40u64 {
                 let mut next = sampler(seed);
                 let tet = Simplex::<3, 4>::new(&[

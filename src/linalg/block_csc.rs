@@ -183,7 +183,7 @@ impl BlockCsc3 {
     /// baseline one.
     fn chunk_product(&self, c: usize, p: &[f64], chunk: &mut [f64]) -> f64 {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if super::has_avx2() {
             // SAFETY: checked at run time that this CPU has AVX2.
             return unsafe { self.chunk_product_avx2(c, p, chunk) };
         }
@@ -366,7 +366,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx2_product_has_the_baseline_bits() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
+        if !crate::linalg::has_avx2() {
             eprintln!("no AVX2 on this CPU: nothing to compare");
             return;
         }

@@ -8,6 +8,17 @@ pub mod projection;
 
 use faer::sparse::SparseColMatRef;
 
+/// Whether this CPU has AVX2, for the kernels that carry an AVX2 build of
+/// their own code (the block product, the element Hessian contraction, the
+/// MPM transfers). Those builds enable AVX2 without FMA: no operation is
+/// fused, so both builds round alike and give the same bits (each kernel's
+/// unit test compares them). Checked once per process, then a cached load.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
 /// The sparsity pattern a solver (or a re-stored matrix) was built for:
 /// rebuilt only when a new matrix's pattern differs.
 #[derive(Debug, Default, Clone, PartialEq)]

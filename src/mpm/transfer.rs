@@ -11,6 +11,8 @@
 
 use super::grid::{BLOCK, HALO, HALO3, Node};
 use super::particles::Particle;
+#[cfg(target_arch = "x86_64")]
+use crate::linalg::has_avx2;
 use nalgebra::{Matrix3, Vector3};
 
 /// The quadratic B-spline weights of the three nodes of each axis for a
@@ -62,8 +64,8 @@ pub(crate) fn scatter(
     dx: f64,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        // SAFETY: `avx2()` checked at run time that this CPU has AVX2.
+    if has_avx2() {
+        // SAFETY: `has_avx2()` checked at run time that this CPU has AVX2.
         return unsafe { avx2_kernels::scatter(buf, local, fx, p, tau, dt, dx) };
     }
     scatter_kernel(buf, local, fx, p, tau, dt, dx);
@@ -133,8 +135,8 @@ pub(crate) fn gather(
 ) -> (Vector3<f64>, Matrix3<f64>) {
     let w = weights(fx);
     #[cfg(target_arch = "x86_64")]
-    let [v, s0, s1, s2] = if avx2() {
-        // SAFETY: `avx2()` checked at run time that this CPU has AVX2.
+    let [v, s0, s1, s2] = if has_avx2() {
+        // SAFETY: `has_avx2()` checked at run time that this CPU has AVX2.
         unsafe { avx2_kernels::gather(nodes, index, &w) }
     } else {
         gather_kernel(nodes, index, &w)
@@ -185,16 +187,10 @@ fn gather_kernel(nodes: &[Node], index: [[usize; 3]; 3], w: &[[f64; 3]; 3]) -> [
     [v, s[0], s[1], s[2]]
 }
 
-/// Whether the transfer kernels run their AVX2 build: a node's four lanes
-/// are one 256-bit register there, against two on the x86-64 baseline
-/// (SSE2) that a default build targets. Checked once per process, then a
-/// cached load. AVX2 without FMA: no operation is fused, so both builds
-/// round alike and give the same bits (the tests below compare them).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-}
+// The kernels run their AVX2 build where the CPU has it
+// (`crate::linalg::has_avx2`): a node's four lanes are one 256-bit register
+// there, against two on the x86-64 baseline (SSE2) that a default build
+// targets.
 
 /// The kernels compiled with AVX2 enabled.
 #[cfg(target_arch = "x86_64")]
@@ -247,7 +243,7 @@ mod tests {
     #[test]
     fn every_build_of_the_kernels_gives_the_same_bits() {
         #[cfg(target_arch = "x86_64")]
-        if avx2() {
+        if has_avx2() {
             for seed in 1..50u64 {
                 let (p, tau, fx, nodes) = sample(seed);
                 let local = [
