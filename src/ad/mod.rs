@@ -46,6 +46,7 @@ use crate::projection::project_symmetric;
 use crate::stencil::{AssertCoords, Stencil};
 use nalgebra::{SMatrix, SVector, Vector3};
 
+pub(crate) mod compound;
 mod elementary;
 mod forward;
 mod scalar_traits;
@@ -483,6 +484,61 @@ mod tests {
         check_material::<_, 3, 9>("Corotated", Corotated::new(l), true);
         check_material::<_, 2, 4>("Arap", Arap::new(l), true);
         check_material::<_, 3, 9>("Arap", Arap::new(l), true);
+    }
+
+    /// det and ‖·‖² (one compound tape node each where their arguments are
+    /// the variables or their scalings) on every pattern of arguments: F
+    /// itself, a scaled and shifted F, Fᵀ (the variables permuted), entries
+    /// repeated, constants mixed in, and F² (dense arguments: the plain
+    /// arithmetic).
+    struct Compounds;
+
+    impl EnergyDensity for Compounds {
+        fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+            use crate::math::{det, norm_squared};
+            let scaled = f * T::from(2.0) - SMatrix::<T, D, D>::identity() * T::from(0.5);
+            let mut mixed = f.transpose();
+            mixed[(0, 0)] = f[(1, 1)]; // F₁₁ twice, at (0, 0) and (1, 1)
+            mixed[(D - 1, 0)] = T::from(0.25);
+            let product = f * f;
+            let terms = [
+                det(f).ln(),
+                det(&scaled) * norm_squared(f),
+                det(&f.transpose()).powi(2),
+                det(&mixed) * det(f),
+                norm_squared(&mixed).sqrt(),
+                norm_squared(&scaled) * det(&scaled),
+                det(&product).ln() * norm_squared(&product),
+            ];
+            terms.iter().fold(T::zero(), |acc, t| acc + *t)
+        }
+    }
+
+    #[test]
+    fn compound_nodes_match_num_dual_for_every_argument_pattern() {
+        fn one<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) {
+            let (psi, g, h) = reference::<_, D, DD>(&Compounds, f);
+            let (e, p, a) = psi_stress_tangent::<_, D, DD>(&Compounds, f);
+            assert_close(&format!("compounds D={D} ψ"), &[e], &[psi], 1e-13);
+            assert_close(
+                &format!("compounds D={D} P"),
+                p.as_slice(),
+                g.as_slice(),
+                1e-12,
+            );
+            assert_close(
+                &format!("compounds D={D} ∂P/∂F"),
+                a.as_slice(),
+                h.as_slice(),
+                1e-12,
+            );
+        }
+        for f in samples::<2>(11, false) {
+            one::<2, 4>(&f);
+        }
+        for f in samples::<3>(13, false) {
+            one::<3, 9>(&f);
+        }
     }
 
     #[test]

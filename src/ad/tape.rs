@@ -30,6 +30,7 @@
 //! programming error and panics with a clear message instead of returning
 //! wrong derivatives.
 
+use super::compound::Kind;
 use super::elementary::second_order_functions;
 use super::scalar_traits::scalar_traits;
 use nalgebra::SMatrix;
@@ -62,6 +63,9 @@ struct Node {
     var: u32,
     /// Some local second derivative is nonzero.
     curved: bool,
+    /// A compound operation ([`compound`]): `a` is its index in
+    /// `Tape::compounds`; `b`, the derivatives and `c` are unused.
+    compound: bool,
     c: f64,
     /// ∂φ/∂a, ∂φ/∂b.
     da: f64,
@@ -80,6 +84,7 @@ impl Node {
             b: DUMMY,
             var,
             curved: false,
+            compound: false,
             c,
             da: 0.0,
             db: 0.0,
@@ -105,6 +110,38 @@ struct Tape {
     grads: Vec<f64>,
     /// Scratch for `finish`: the nodes the forward sweep visits.
     work: Vec<u32>,
+    /// Variables of the innermost active pass (K).
+    k: usize,
+    /// The compound operations ([`compound`]) of the active passes, their
+    /// arguments and their second-derivative entries.
+    compounds: Vec<Compound>,
+    cargs: Vec<CompoundArg>,
+}
+
+/// One recorded compound operation y = φ(x₁, …, xₙ): its arguments
+/// (`cargs[args.0..args.1]`, one per xᵢ, in order), the kind of φ (which
+/// gives its second derivatives) and the arguments' values.
+#[derive(Clone, Copy, Debug)]
+struct Compound {
+    kind: Kind,
+    args: (u32, u32),
+    /// xᵢ is the pass's variable i for every i (the entries of F in a
+    /// density's pass): the Hessian entries land at fixed positions.
+    identity: bool,
+    x: [f64; MAX_ARGS],
+}
+
+/// An argument xᵢ of a compound operation, whose gradient is cᵢ e_var
+/// (c = 0 and node = DUMMY for a constant).
+#[derive(Clone, Copy, Debug)]
+struct CompoundArg {
+    /// Its node (local index) and variable.
+    node: u32,
+    var: u32,
+    c: f64,
+    /// ∂φ/∂xᵢ, and cᵢ ∂φ/∂xᵢ (its share of ∇y).
+    g: f64,
+    cg: f64,
 }
 
 /// The node's dense gradient is needed by the Hessian.
@@ -123,6 +160,9 @@ impl Tape {
             flags: Vec::new(),
             grads: Vec::new(),
             work: Vec::new(),
+            k: 0,
+            compounds: Vec::new(),
+            cargs: Vec::new(),
         }
     }
 }
@@ -212,6 +252,7 @@ fn record(pa: u32, pb: u32, a: u32, b: u32, d: [f64; 5], curved: bool) -> (u32, 
             b,
             var,
             curved,
+            compound: false,
             c,
             da,
             db,
@@ -300,12 +341,97 @@ impl TapeDual {
     }
 }
 
+/// The most arguments a compound operation takes (the 9 entries of a 3 × 3
+/// F).
+pub(crate) const MAX_ARGS: usize = 9;
+
+/// Records y = φ(x₁, …, xₙ), an operation of a known [`Kind`] whose value
+/// `y` and gradient `g` (∂φ/∂xᵢ) the caller computed in closed form, as ONE
+/// node instead of the dozens its arithmetic would record (det F and ‖F‖²:
+/// see `src/ad/compound.rs`); its second derivatives come from the kind.
+///
+/// Only for arguments whose gradients are multiples of unit vectors (the
+/// variables of the pass, their scalings and shifts: the entries of F in a
+/// density's pass); `None` when some argument is anything else, and the
+/// caller then computes φ with plain arithmetic.
+pub(crate) fn compound(kind: Kind, x: &[TapeDual], y: f64, g: &[f64]) -> Option<TapeDual> {
+    assert!(x.len() <= MAX_ARGS && g.len() == x.len());
+    let t = &mut *tape().borrow_mut();
+    let nodes = &t.nodes[t.base..];
+    let mut args = [CompoundArg {
+        node: DUMMY,
+        var: 0,
+        c: 0.0,
+        g: 0.0,
+        cg: 0.0,
+    }; MAX_ARGS];
+    let mut values = [0.0; MAX_ARGS];
+    let (mut constant, mut identity) = (true, true);
+    for (i, (xi, &gi)) in x.iter().zip(g).enumerate() {
+        values[i] = xi.re;
+        if xi.is_const() {
+            identity = false;
+            continue;
+        }
+        if xi.pass != t.pass {
+            foreign_number();
+        }
+        let n = &nodes[xi.node as usize];
+        if n.var == NONE {
+            return None;
+        }
+        args[i] = CompoundArg {
+            node: xi.node,
+            var: n.var,
+            c: n.c,
+            g: gi,
+            cg: n.c * gi,
+        };
+        identity &= n.var as usize == i && n.c == 1.0;
+        constant = false;
+    }
+    if constant {
+        return Some(TapeDual::constant(y));
+    }
+    let from = t.cargs.len() as u32;
+    t.cargs.extend_from_slice(&args[..x.len()]);
+    let index = nodes.len() as u32;
+    let at = t.compounds.len() as u32;
+    t.compounds.push(Compound {
+        kind,
+        args: (from, from + x.len() as u32),
+        identity,
+        x: values,
+    });
+    t.nodes.push(Node {
+        a: at,
+        b: DUMMY,
+        var: NONE,
+        curved: true,
+        compound: true,
+        c: 0.0,
+        da: 0.0,
+        db: 0.0,
+        haa: 0.0,
+        hab: 0.0,
+        hbb: 0.0,
+    });
+    Some(TapeDual {
+        re: y,
+        node: index,
+        pass: t.pass,
+    })
+}
+
 /// An active AD pass: created by [`Pass::begin`], it owns the tape nodes
 /// recorded after it; dropping it (also on unwinding) removes them.
 pub(crate) struct Pass {
     id: u32,
     base: usize,
-    prev: (u32, usize),
+    /// The enclosing pass's id, base and K.
+    prev: (u32, usize, usize),
+    /// Lengths of the compound tables when the pass began.
+    tables: [usize; 2],
 }
 
 /// The gradient of a node: a multiple of a unit vector, or stored densely.
@@ -326,7 +452,9 @@ impl Pass {
             let prev = (
                 std::mem::replace(&mut t.pass, id),
                 std::mem::replace(&mut t.base, base),
+                std::mem::replace(&mut t.k, K),
             );
+            let tables = [t.compounds.len(), t.cargs.len()];
             t.nodes.push(Node::leaf(0, 0.0));
             let vars = std::array::from_fn(|k| {
                 t.nodes.push(Node::leaf(k as u32, 1.0));
@@ -336,7 +464,15 @@ impl Pass {
                     pass: id,
                 }
             });
-            (Self { id, base, prev }, vars)
+            (
+                Self {
+                    id,
+                    base,
+                    prev,
+                    tables,
+                },
+                vars,
+            )
         }
     }
 
@@ -365,7 +501,10 @@ impl Drop for Pass {
     fn drop(&mut self) {
         let mut t = tape().borrow_mut();
         t.nodes.truncate(self.base);
-        (t.pass, t.base) = self.prev;
+        let [c, a] = self.tables;
+        t.compounds.truncate(c);
+        t.cargs.truncate(a);
+        (t.pass, t.base, t.k) = self.prev;
     }
 }
 
@@ -398,11 +537,29 @@ fn finish_on<const K: usize>(
     // The flagged nodes, in reverse tape order.
     let work = &mut t.work;
     work.clear();
+    let (compounds, cargs) = (&t.compounds[..], &t.cargs[..]);
     for i in (1..m).rev() {
         let n = &nodes[i];
-        let (a, b) = (n.a as usize, n.b as usize);
         let w = adj[i];
         let mut f = flags[i];
+        if n.compound {
+            // Its arguments have one-variable gradients: they need nothing.
+            let cp = &compounds[n.a as usize];
+            if w != 0.0 {
+                for arg in &cargs[cp.args.0 as usize..cp.args.1 as usize] {
+                    adj[arg.node as usize] += w * arg.g;
+                }
+                if n.curved {
+                    f |= HESS;
+                }
+            }
+            flags[i] = f;
+            if f != 0 {
+                work.push(i as u32);
+            }
+            continue;
+        }
+        let (a, b) = (n.a as usize, n.b as usize);
         if w != 0.0 {
             adj[a] += w * n.da;
             adj[b] += w * n.db;
@@ -439,6 +596,36 @@ fn finish_on<const K: usize>(
         let i = i as usize;
         let f = flags[i];
         let n = &nodes[i];
+        if n.compound {
+            let cp = &compounds[n.a as usize];
+            let args = &cargs[cp.args.0 as usize..cp.args.1 as usize];
+            if f & NEED != 0 {
+                let gi = &mut grads[i * K..i * K + K];
+                gi.fill(0.0);
+                for arg in args {
+                    gi[arg.var as usize] += arg.cg;
+                }
+            }
+            if f & HESS != 0 {
+                // w ∂²φ/∂x_p∂x_q (∇x_p∇x_qᵀ + ∇x_q∇x_pᵀ)
+                //   = w ∂²φ/∂x_p∂x_q c_p c_q (e_k e_lᵀ + e_l e_kᵀ),
+                // on the lower triangle.
+                let w = adj[i];
+                if cp.identity {
+                    cp.kind.second_derivatives(&cp.x, |p, q, v| {
+                        h[p.min(q) * K + p.max(q)] += w * v;
+                    });
+                } else {
+                    cp.kind.second_derivatives(&cp.x, |p, q, v| {
+                        let (ap, aq) = (&args[p], &args[q]);
+                        let (k, l) = (ap.var as usize, aq.var as usize);
+                        let twice = if p != q && k == l { 2.0 } else { 1.0 };
+                        h[k.min(l) * K + k.max(l)] += twice * w * v * ap.c * aq.c;
+                    });
+                }
+            }
+            continue;
+        }
         let (done, rest) = grads.split_at_mut(i * K);
         let grad = |j: u32| {
             let nj = &nodes[j as usize];
@@ -762,5 +949,25 @@ mod tests {
         assert_eq!((v, g), (19.5, [3.0, 6.5]));
         assert_eq!(h, SMatrix::<f64, 2, 2>::new(0.0, 1.0, 1.0, 0.0));
         assert_eq!(recorded(), 0, "the pass removed its nodes");
+    }
+
+    #[test]
+    fn det_and_norm_of_the_variables_record_one_node_each() {
+        use crate::math::{det, norm_squared};
+        let x: [f64; 9] = std::array::from_fn(|k| 1.0 + 0.1 * k as f64 * (k % 2) as f64);
+        let (pass, v) = Pass::begin(&x);
+        let f = SMatrix::<TapeDual, 3, 3>::from_column_slice(&v);
+        let n0 = recorded();
+        let (j, i1) = (det(&f), norm_squared(&f));
+        assert_eq!(recorded(), n0 + 2, "one compound node each");
+        let _ = det(&(f * f));
+        assert!(recorded() > n0 + 10, "dense arguments take the arithmetic");
+        let y = j * i1;
+        let mut g = [0.0; 9];
+        let mut h = SMatrix::<f64, 9, 9>::zeros();
+        let value = pass.hessian(y, &mut g, &mut h);
+        let fr = SMatrix::<f64, 3, 3>::from_column_slice(&x);
+        assert_eq!(value, det(&fr) * norm_squared(&fr));
+        assert_eq!(h, h.transpose());
     }
 }

@@ -51,6 +51,11 @@ pub fn det<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> T {
             return first_order(det(&re), f.iter(), cof.iter().copied());
         }
     }
+    if T::NDERIV == 2 {
+        if let Some(j) = crate::ad::compound::det(f) {
+            return j;
+        }
+    }
     if D == 2 {
         f[(0, 0)] * f[(1, 1)] - f[(0, 1)] * f[(1, 0)]
     } else {
@@ -225,6 +230,11 @@ pub fn norm_squared<T: Real, const D: usize>(a: &SMatrix<T, D, D>) -> T {
         // A finite ‖A‖² has finite entries and a finite gradient 2A.
         if y.is_finite() {
             return first_order(y, a.iter(), re.iter().map(|v| 2.0 * v));
+        }
+    }
+    if T::NDERIV == 2 {
+        if let Some(y) = crate::ad::compound::norm_squared(a) {
+            return y;
         }
     }
     ddot(a, a)

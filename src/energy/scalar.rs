@@ -11,6 +11,6 @@ use num_dual::DualNum;
 /// `T::from(2.0)` or on the right of an operator (`x * 2.0`, `x - 1.0`).
 /// Comparisons (`x < 0.0`) look at the real part only, so branching on the
 /// state is safe.
-pub trait Real: DualNum<Primitive = f64> + Copy + Send + Sync {}
+pub trait Real: DualNum<Primitive = f64> + Copy + Send + Sync + 'static {}
 
-impl<T: DualNum<Primitive = f64> + Copy + Send + Sync> Real for T {}
+impl<T: DualNum<Primitive = f64> + Copy + Send + Sync + 'static> Real for T {}
