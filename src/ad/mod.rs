@@ -42,7 +42,7 @@
 use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
 use crate::math::{AssertDim, AssertSquare};
-use crate::projection::project_symmetric;
+use crate::projection::project_symmetric_in_place;
 use crate::stencil::{AssertCoords, Stencil};
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -63,9 +63,10 @@ use tape::{Pass, TapeDual};
 ///   dual (`src/ad/forward.rs`; what MPM and the explicit integrators
 ///   call), equal to the P of a Hessian request to rounding;
 /// - `Hessian(p)`: ψ, P and ∂P/∂F from ONE second-order pass
-///   ([`psi_stress_tangent`]), then [`project_symmetric`] (its Gershgorin
-///   and Cholesky tests return a definite tangent untouched, so only an
-///   indefinite one pays for an eigen-decomposition).
+///   ([`psi_stress_tangent`]), then
+///   [`project_symmetric`](crate::projection::project_symmetric) (its
+///   Gershgorin and Cholesky tests return a definite tangent untouched, so
+///   only an indefinite one pays for an eigen-decomposition).
 pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
@@ -85,12 +86,15 @@ pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
             Evaluation::with_gradient(psi, SMatrix::from_column_slice(&p))
         }
         Need::Hessian(projection) => {
-            let (value, gradient, a) = psi_stress_tangent::<M, D, DD>(m, f);
-            Evaluation {
-                value,
-                gradient,
-                hessian: project_symmetric(&a, projection),
-            }
+            // Filled in place: the 9 × 9 tangent is not copied on its way out.
+            let mut e = Evaluation {
+                value: 0.0,
+                gradient: SMatrix::zeros(),
+                hessian: SMatrix::zeros(),
+            };
+            e.value = psi_stress_tangent_into(m, f, &mut e.gradient, &mut e.hessian);
+            project_symmetric_in_place(&mut e.hessian, projection);
+            e
         }
     }
 }
@@ -100,7 +104,7 @@ pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
 /// `Gradient` is one forward pass of a K-wide dense gradient dual (equal
 /// to the gradient of a Hessian request to rounding), `Hessian(p)` one
 /// second-order tape pass ([`stencil_energy_gradient_hessian`]) then
-/// [`project_symmetric`].
+/// [`project_symmetric`](crate::projection::project_symmetric).
 pub fn evaluate_stencil<S: Stencil<N, K> + ?Sized, const N: usize, const K: usize>(
     s: &S,
     x: &[Vector3<f64>; N],
@@ -114,11 +118,12 @@ pub fn evaluate_stencil<S: Stencil<N, K> + ?Sized, const N: usize, const K: usiz
             Evaluation::with_gradient(e, g)
         }
         Need::Hessian(projection) => {
-            let (value, gradient, h) = stencil_energy_gradient_hessian(s, x);
+            let (value, gradient, mut hessian) = stencil_energy_gradient_hessian(s, x);
+            project_symmetric_in_place(&mut hessian, projection);
             Evaluation {
                 value,
                 gradient,
-                hessian: project_symmetric(&h, projection),
+                hessian,
             }
         }
     }
@@ -177,19 +182,31 @@ pub fn tangent<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
 /// ψ, P = ∂ψ/∂F and ∂P/∂F = ∂²ψ/∂F² (column-major `vec`,
 /// `[(i + D j, k + D l)] = ∂²ψ/∂F_ij∂F_kl`) in one second-order AD pass over
 /// the `DD = D²` entries of F (the tape strategy of the module docs).
+#[inline]
 pub fn psi_stress_tangent<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
 ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+    let mut p = SMatrix::<f64, D, D>::zeros();
+    let mut a = SMatrix::<f64, DD, DD>::zeros();
+    let psi = psi_stress_tangent_into(m, f, &mut p, &mut a);
+    (psi, p, a)
+}
+
+/// [`psi_stress_tangent`] into `p` and `a`, which must be zero; returns ψ.
+#[inline]
+fn psi_stress_tangent_into<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    p: &mut SMatrix<f64, D, D>,
+    a: &mut SMatrix<f64, DD, DD>,
+) -> f64 {
     let () = AssertDim::<D>::OK;
     let () = AssertSquare::<D, DD>::OK;
     let x: [f64; DD] = std::array::from_fn(|k| f.as_slice()[k]);
     let (pass, v) = Pass::begin(&x);
     let psi = m.psi(&SMatrix::<TapeDual, D, D>::from_fn(|i, j| v[i + D * j]));
-    let mut p = SMatrix::<f64, D, D>::zeros();
-    let mut a = SMatrix::<f64, DD, DD>::zeros();
-    let psi = pass.hessian(psi, p.as_mut_slice(), &mut a);
-    (psi, p, a)
+    pass.hessian(psi, p.as_mut_slice(), a)
 }
 
 /// ∂E/∂x of a stencil by forward AD over its `K` coordinates (one pass of a

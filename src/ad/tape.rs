@@ -562,7 +562,11 @@ fn finish_on<const K: usize>(
         let (a, b) = (n.a as usize, n.b as usize);
         if w != 0.0 {
             adj[a] += w * n.da;
-            adj[b] += w * n.db;
+            // Not the dummy: every unary node adding to its adjoint would
+            // chain them all through one memory location.
+            if b != DUMMY as usize {
+                adj[b] += w * n.db;
+            }
             if n.curved {
                 f |= HESS;
             }

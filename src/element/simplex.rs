@@ -86,18 +86,22 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
         match need {
             Need::Energy => Evaluation::value_only(value),
             Need::Gradient => Evaluation::with_gradient(value, self.gradient(&e.gradient)),
-            Need::Hessian(_) => Evaluation {
-                value,
-                gradient: self.gradient(&e.gradient),
-                hessian: self.hessian(&e.hessian),
-            },
+            Need::Hessian(_) => {
+                let mut out = Evaluation {
+                    value,
+                    gradient: self.gradient(&e.gradient),
+                    hessian: SMatrix::zeros(),
+                };
+                self.hessian_into(&e.hessian, &mut out.hessian);
+                out
+            }
         }
     }
 
     /// W, ∂W/∂x_a = V P g_a and ∂²W/∂x_a² = V Σⱼₗ Ã[(·,j),(·,l)] g_aj g_al
     /// for ONE vertex `a`, from one
     /// [`material.evaluate_vertex`](EnergyDensity::evaluate_vertex) (the
-    /// diagonal block of [`hessian`](Self::hessian) without forming the
+    /// diagonal block of [`hessian_into`](Self::hessian_into) without forming the
     /// others).
     #[inline]
     pub fn evaluate_vertex<M: EnergyDensity, const DD: usize>(
@@ -142,38 +146,43 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
     ///
     /// Runs an AVX2 build of the same code where the CPU has AVX2 (no FMA:
     /// the same operations in the same order, so the same bits).
+    ///
+    /// Written into `h`, every entry overwritten, so that
+    /// [`Self::evaluate`]'s K × K block is not copied on its way out.
     #[inline]
-    pub fn hessian<const DD: usize, const K: usize>(
+    pub fn hessian_into<const DD: usize, const K: usize>(
         &self,
         a: &SMatrix<f64, DD, DD>,
-    ) -> SMatrix<f64, K, K> {
+        h: &mut SMatrix<f64, K, K>,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if crate::linalg::has_avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
-            return unsafe { self.hessian_avx2(a) };
+            return unsafe { self.hessian_avx2(a, h) };
         }
-        self.hessian_kernel(a)
+        self.hessian_kernel(a, h)
     }
 
-    /// [`Self::hessian`] compiled with AVX2 enabled.
+    /// [`Self::hessian_into`] compiled with AVX2 enabled.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn hessian_avx2<const DD: usize, const K: usize>(
         &self,
         a: &SMatrix<f64, DD, DD>,
-    ) -> SMatrix<f64, K, K> {
-        self.hessian_kernel(a)
+        h: &mut SMatrix<f64, K, K>,
+    ) {
+        self.hessian_kernel(a, h)
     }
 
-    /// The body of [`Self::hessian`], compiled into each of its builds.
+    /// The body of [`Self::hessian_into`], compiled into each of its builds.
     #[inline(always)]
     fn hessian_kernel<const DD: usize, const K: usize>(
         &self,
         a: &SMatrix<f64, DD, DD>,
-    ) -> SMatrix<f64, K, K> {
+        h: &mut SMatrix<f64, K, K>,
+    ) {
         let () = AssertSquare::<D, DD>::OK;
         assert!(K == D * N);
-        let mut h = SMatrix::<f64, K, K>::zeros();
         for b in 1..N {
             let gb = self.grads[b] * self.measure;
             for k in 0..D {
@@ -202,7 +211,7 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
         for b in 1..N {
             for k in 0..D {
                 for i in 0..D {
-                    h[(D * b + i, k)] = -(1..N).fold(0.0, |s, c| s + block(&h, b, c, i, k));
+                    h[(D * b + i, k)] = -(1..N).fold(0.0, |s, c| s + block(h, b, c, i, k));
                 }
             }
         }
@@ -216,7 +225,6 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
                 h[(c, r)] = h[(r, c)];
             }
         }
-        h
     }
 }
 
@@ -244,9 +252,12 @@ mod tests {
     ) {
         let a = SMatrix::<f64, DD, DD>::from_fn(|_, _| next());
         let a = a + a.transpose();
-        let base: SMatrix<f64, K, K> = simplex.hessian_kernel(&a);
+        // NaN to start with: every entry must be overwritten.
+        let mut base = SMatrix::<f64, K, K>::from_element(f64::NAN);
+        simplex.hessian_kernel(&a, &mut base);
+        let mut avx2 = SMatrix::<f64, K, K>::from_element(f64::NAN);
         // SAFETY: the callers check that the CPU has AVX2.
-        let avx2: SMatrix<f64, K, K> = unsafe { simplex.hessian_avx2(&a) };
+        unsafe { simplex.hessian_avx2(&a, &mut avx2) };
         assert!(
             base.iter()
                 .zip(avx2.iter())

@@ -23,9 +23,9 @@
 //!
 //! Terms whose ψ̂ derivative is zero are skipped (a model without I₂ or I₅
 //! does not pay for them). The projected tangent is numeric
-//! ([`project_symmetric`]: a definite block passes its early-out test and
-//! is returned as is); the anisotropic terms break the isotropic
-//! eigensystem, so there is no analytic one here.
+//! ([`project_symmetric`](crate::projection::project_symmetric): a definite
+//! block passes its early-out test and is returned as is); the anisotropic
+//! terms break the isotropic eigensystem, so there is no analytic one here.
 //!
 //! In 2D, the fiber directions are the (x, y) parts of the 3-vectors
 //! returned by [`AnisotropicDensity::fibers`] (give unit vectors in the
@@ -69,7 +69,7 @@ use crate::isotropic::{Invariants, add_det_hessian, add_i2_hessian, add_sym_oute
 use crate::math::{
     AssertSquare, cofactor, finite_entries, overflow_to_inadmissible, overflow_to_infinity,
 };
-use crate::projection::project_symmetric;
+use crate::projection::project_symmetric_in_place;
 use crate::scalar::Real;
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -332,7 +332,8 @@ fn stress<const D: usize>(p: &Prepared<D>) -> SMatrix<f64, D, D> {
 /// for an [`AnisotropicDensity`]: ψ for `Energy`; ψ and P = Σₖ ψ̂ₖ ∂Iₖ/∂F
 /// from first-order AD over the invariants for `Gradient`; for
 /// `Hessian(p)` ψ, P and the tangent from one second-order AD pass
-/// ([`psi_stress_tangent`]), projected by [`project_symmetric`] (which
+/// ([`psi_stress_tangent`]), projected by
+/// [`project_symmetric`](crate::projection::project_symmetric) (which
 /// returns definite tangents as is: fiber tangents often fail its
 /// Gershgorin test but pass its LDLᵀ one). Zero derivatives where ψ is not
 /// finite.
@@ -354,11 +355,12 @@ pub fn evaluate<M: AnisotropicDensity + ?Sized, const D: usize, const DD: usize>
             },
         ),
         Need::Hessian(projection) => {
-            let (value, gradient, t) = psi_stress_tangent::<M, D, DD>(m, f);
+            let (value, gradient, mut hessian) = psi_stress_tangent::<M, D, DD>(m, f);
+            project_symmetric_in_place(&mut hessian, projection);
             Evaluation {
                 value,
                 gradient,
-                hessian: project_symmetric(&t, projection),
+                hessian,
             }
         }
     }

@@ -10,7 +10,7 @@
 //! intermediate results (J, F⁻¹, ln J, …) between the energy, the gradient
 //! and the (projected) Hessian.
 
-use crate::projection::{Projection, project_symmetric};
+use crate::projection::{Projection, project_symmetric_in_place};
 use nalgebra::{SMatrix, SVector};
 
 /// What an evaluation must produce. Each level includes the ones before it:
@@ -106,8 +106,8 @@ impl<const K: usize> StencilEvaluation<K> {
     /// [`Need::Energy`], `energy()` and `gradient()` for [`Need::Gradient`],
     /// and for [`Need::Hessian`] `energy_gradient_hessian()` (E, ∂E/∂x and
     /// the exact ∂²E/∂x²) with the Hessian projected numerically
-    /// ([`project_symmetric`]). A hand-coded stencil's `evaluate` is this
-    /// one call.
+    /// ([`project_symmetric`](crate::projection::project_symmetric)). A
+    /// hand-coded stencil's `evaluate` is this one call.
     #[inline]
     pub fn from_exact_hessian(
         need: Need,
@@ -119,11 +119,12 @@ impl<const K: usize> StencilEvaluation<K> {
             Need::Energy => Self::value_only(energy()),
             Need::Gradient => Self::with_gradient(energy(), gradient()),
             Need::Hessian(projection) => {
-                let (value, gradient, hessian) = energy_gradient_hessian();
+                let (value, gradient, mut hessian) = energy_gradient_hessian();
+                project_symmetric_in_place(&mut hessian, projection);
                 Self {
                     value,
                     gradient,
-                    hessian: project_symmetric(&hessian, projection),
+                    hessian,
                 }
             }
         }

@@ -162,14 +162,24 @@ pub fn project_symmetric<const K: usize>(
     h: &SMatrix<f64, K, K>,
     projection: Projection,
 ) -> SMatrix<f64, K, K> {
+    let mut p = *h;
+    project_symmetric_in_place(&mut p, projection);
+    p
+}
+
+/// [`project_symmetric`] in place: a block that passes the early-out tests
+/// is not copied at all (what the AD defaults of the element calls use).
+pub fn project_symmetric_in_place<const K: usize>(
+    h: &mut SMatrix<f64, K, K>,
+    projection: Projection,
+) {
     if projection == Projection::None {
-        return *h;
+        return;
     }
     let floor = projection.floor();
-    if gershgorin_above(h, floor) || psd_above(h, floor) {
-        return *h;
+    if !(gershgorin_above(h, floor) || psd_above(h, floor)) {
+        *h = project_by_eigen(h, projection);
     }
-    project_by_eigen(h, projection)
 }
 
 /// Q f(Λ) Qᵀ by an eigen-decomposition, without the early-out tests of
