@@ -513,6 +513,53 @@ fn one_two_and_three_threads_give_the_same_bits() {
     }
 }
 
+/// The step keeps its storage sorted by grid block (re-sorted every few
+/// steps); `particles()` stays in the order they were added, and the
+/// setters reach the particles their ranges name.
+#[test]
+fn particles_keep_their_indices_while_the_storage_is_resorted() {
+    let mut mpm = busy_scene();
+    let first_half = 0..mpm.particles().len() / 2;
+    let dt = 2e-4;
+    for step in 0..40 {
+        let before = mpm.particles().to_vec();
+        mpm.step(dt).unwrap();
+        let after = mpm.particles();
+        assert_eq!(after.len(), before.len());
+        for (i, (a, b)) in after.iter().zip(&before).enumerate() {
+            // G2P moves each particle by v dt with its new velocity: the
+            // same particle, at the same index.
+            assert_eq!(a.x, b.x + a.v * dt, "particle {i}, step {step}");
+            assert_eq!(
+                (a.mass, a.volume, a.material),
+                (b.mass, b.volume, b.material)
+            );
+        }
+    }
+    // After the re-sorting, a range still names the same particles.
+    let materials: Vec<u32> = mpm.particles().iter().map(|p| p.material).collect();
+    mpm.set_velocities(first_half.clone(), |_| {
+        (Vector3::new(0.0, 0.0, 3.0), Matrix3::zeros())
+    })
+    .unwrap();
+    for (i, p) in mpm.particles().iter().enumerate() {
+        assert_eq!(p.material, materials[i]);
+        assert_eq!(
+            first_half.contains(&i),
+            p.v == Vector3::new(0.0, 0.0, 3.0),
+            "particle {i}"
+        );
+    }
+    let f = Matrix3::from_diagonal_element(1.01);
+    mpm.set_deformation(first_half.clone(), f).unwrap();
+    assert!(
+        mpm.particles()
+            .iter()
+            .enumerate()
+            .all(|(i, p)| first_half.contains(&i) == (p.f == f))
+    );
+}
+
 #[test]
 fn snow_clamps_singular_values_and_keeps_the_total_volume() {
     let snow = Snow::default();

@@ -12,6 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicU32;
 use std::sync::atomic::Ordering::Relaxed;
+use std::sync::{Mutex, OnceLock};
 
 /// Particles per chunk of the parallel counting sort (fixed, so that the
 /// work split does not depend on the thread count).
@@ -29,7 +30,11 @@ const SORT_CHUNK: usize = 4096;
 ///    fixed order, turns momentum into velocity, adds gravity and applies
 ///    walls and colliders, in parallel;
 /// 4. G2P: every particle gathers v and C, updates F ← (I + Δt C) F and its
-///    plasticity, and moves, in parallel.
+///    plasticity, and moves, in parallel;
+/// 5. on the first step and every 16th after it, the particle storage is
+///    permuted into the sort's order, so that the transfers read particles
+///    nearly in sequence ([`particles`](Self::particles) keeps the order
+///    they were added in).
 ///
 /// No floating-point sum depends on how the work is split, so any number
 /// of threads gives the same bits. After the first step, a step allocates
@@ -52,13 +57,27 @@ const SORT_CHUNK: usize = 4096;
 /// ```
 pub struct Mpm {
     pub(crate) grid: Grid,
-    pub(crate) particles: Vec<Particle>,
+    /// The particles in storage order: sorted by grid block every
+    /// [`REORDER_EVERY`] steps ([`Mpm::reorder`]).
+    particles: Vec<Particle>,
+    /// The index (in the order particles were added) of each stored
+    /// particle.
+    ids: Vec<u32>,
+    /// `ids` is 0, 1, 2, … (nothing reordered since particles were added).
+    in_order: bool,
+    /// The particles in the order they were added, built on first use after
+    /// they changed ([`Mpm::particles`]), and the buffer of the previous
+    /// view, reused for the next.
+    view: OnceLock<Vec<Particle>>,
+    spare: Mutex<Vec<Particle>>,
     pub(crate) materials: Vec<Box<dyn ParticleMaterial>>,
     gravity: Vector3<f64>,
     walls: Walls,
     colliders: Vec<Collider>,
     cfl: Cfl,
     time: f64,
+    /// Steps taken.
+    steps: u64,
     /// (max particle speed, max wave speed) of the current state, if known.
     speeds: Option<(f64, f64)>,
     scratch: Scratch,
@@ -84,6 +103,10 @@ struct Scratch {
     active_of: Vec<u32>,
     /// One footprint buffer per active block.
     buffers: Vec<Node>,
+    /// The particles (and their ids) in the sort's order, for
+    /// [`Mpm::reorder`].
+    next: Vec<Particle>,
+    next_ids: Vec<u32>,
     /// The colliders at the step's end time.
     placed: Vec<Placed>,
 }
@@ -95,12 +118,17 @@ impl Mpm {
         Self {
             grid,
             particles: Vec::new(),
+            ids: Vec::new(),
+            in_order: true,
+            view: OnceLock::new(),
+            spare: Mutex::new(Vec::new()),
             materials: Vec::new(),
             gravity: Vector3::zeros(),
             walls: Walls::default(),
             colliders: Vec::new(),
             cfl: Cfl::default(),
             time: 0.0,
+            steps: 0,
             speeds: None,
             scratch: Scratch::default(),
         }
@@ -167,9 +195,49 @@ impl Mpm {
         &self.grid
     }
 
-    /// The particles.
+    /// The particles, in the order they were added (seeding order: the
+    /// ranges that seeding returns index this slice).
+    ///
+    /// The step keeps its own copy sorted by grid block (its transfers then
+    /// read memory nearly in sequence); this view of it in the added order
+    /// is rebuilt on the first call after a step (one permuted copy into a
+    /// buffer kept from the previous call: no allocation after the first),
+    /// so call it per frame of output rather than per particle.
     pub fn particles(&self) -> &[Particle] {
-        &self.particles
+        if self.in_order {
+            return &self.particles;
+        }
+        self.view.get_or_init(|| {
+            let mut view =
+                std::mem::take(&mut *self.spare.lock().unwrap_or_else(|e| e.into_inner()));
+            view.clone_from(&self.particles);
+            for (p, &id) in self.particles.iter().zip(&self.ids) {
+                view[id as usize] = *p;
+            }
+            view
+        })
+    }
+
+    /// The storage slots of the particles with indices (in the added
+    /// order) in `range`, in that order.
+    fn slots(&self, range: &std::ops::Range<usize>) -> Vec<usize> {
+        if self.in_order {
+            return range.clone().collect();
+        }
+        let mut slots = vec![0; range.len()];
+        for (slot, &id) in self.ids.iter().enumerate() {
+            if range.contains(&(id as usize)) {
+                slots[id as usize - range.start] = slot;
+            }
+        }
+        slots
+    }
+
+    /// The particles changed: the added-order view must be rebuilt.
+    fn changed(&mut self) {
+        if let Some(view) = self.view.take() {
+            *self.spare.get_mut().unwrap_or_else(|e| e.into_inner()) = view;
+        }
     }
 
     /// The number of materials.
@@ -206,20 +274,20 @@ impl Mpm {
                 context: "MPM particle velocity range".into(),
             });
         }
-        let values: Vec<_> = self.particles[range.clone()]
-            .iter()
-            .map(|p| field(&p.x))
-            .collect();
+        let slots = self.slots(&range);
+        let values: Vec<_> = slots.iter().map(|&s| field(&self.particles[s].x)).collect();
         for (i, (v, c)) in values.iter().enumerate() {
             ensure_finite(v.iter().chain(c.iter()), || {
                 format!("velocity of MPM particle {}", range.start + i)
             })?;
         }
-        for (p, (v, c)) in self.particles[range].iter_mut().zip(values) {
+        for (&s, (v, c)) in slots.iter().zip(values) {
+            let p = &mut self.particles[s];
             p.v = v;
             p.c = c;
         }
         self.speeds = None;
+        self.changed();
         Ok(())
     }
 
@@ -241,10 +309,11 @@ impl Mpm {
             });
         }
         ensure_finite(f.iter(), || format!("MPM deformation gradient {f:?}"))?;
-        for p in &mut self.particles[range] {
-            p.f = f;
+        for s in self.slots(&range) {
+            self.particles[s].f = f;
         }
         self.speeds = None;
+        self.changed();
         Ok(())
     }
 
@@ -269,7 +338,9 @@ impl Mpm {
         }
         let start = self.particles.len();
         self.particles.extend(new);
+        self.ids.extend(start as u32..self.particles.len() as u32);
         self.speeds = None;
+        self.changed();
         Ok(start..self.particles.len())
     }
 
@@ -346,6 +417,11 @@ impl Mpm {
         self.p2g(dt);
         self.grid_update(dt);
         let (v, c) = self.g2p(dt);
+        self.steps += 1;
+        if self.steps % REORDER_EVERY == 1 {
+            self.reorder();
+        }
+        self.changed();
         self.speeds = Some((v, c));
         self.time += dt;
         Ok(StepReport {
@@ -392,7 +468,8 @@ impl Mpm {
             });
         if let Some(i) = s.block_of.iter().position(|&b| b == u32::MAX) {
             return Err(Error::Inadmissible(format!(
-                "MPM particle {i} at {:?} left the grid [{:?}, {:?}] (or is not finite)",
+                "MPM particle {} at {:?} left the grid [{:?}, {:?}] (or is not finite)",
+                self.ids[i],
                 self.particles[i].x,
                 grid.origin(),
                 grid.upper()
@@ -468,8 +545,9 @@ impl Mpm {
                 let origin = [ox * BLOCK, oy * BLOCK, oz * BLOCK];
                 let list = &order[start[b as usize] as usize..start[b as usize + 1] as usize];
                 for (k, p) in list.iter().enumerate() {
-                    // The particles of a block are scattered over memory (they
-                    // keep the user's order): ask for one a few ahead.
+                    // The particles of a block are nearly contiguous (stored in
+                    // the last step's sort order), but those that changed
+                    // block are not: ask for one a few ahead.
                     if let Some(next) = list.get(k + PREFETCH_AHEAD) {
                         let next = next.load(Relaxed) as usize;
                         prefetch(&particles[next]);
@@ -660,6 +738,29 @@ impl Mpm {
             })
             .reduce(|| (0.0, 0.0), max2)
     }
+
+    /// Every [`REORDER_EVERY`] steps: the storage permuted into this step's
+    /// sort order (by grid block), so that the next steps' transfers read
+    /// the particles nearly in sequence instead of from anywhere in memory
+    /// (particles move less than a cell per step, so the order stays good
+    /// for many steps). The slots depend on the particles alone, not on the
+    /// thread count; the added-order view ([`Mpm::particles`]) is unchanged.
+    #[inline(never)]
+    fn reorder(&mut self) {
+        let s = &mut self.scratch;
+        s.next.clear();
+        s.next.extend(
+            s.order
+                .iter()
+                .map(|i| self.particles[i.load(Relaxed) as usize]),
+        );
+        s.next_ids.clear();
+        s.next_ids
+            .extend(s.order.iter().map(|i| self.ids[i.load(Relaxed) as usize]));
+        std::mem::swap(&mut self.particles, &mut s.next);
+        std::mem::swap(&mut self.ids, &mut s.next_ids);
+        self.in_order = false;
+    }
 }
 
 /// The particles' storage, shared by the G2P's blocks, each of which
@@ -707,6 +808,11 @@ impl GridGeometry {
 
 /// How many particles ahead the P2G prefetches.
 const PREFETCH_AHEAD: usize = 4;
+
+/// Steps between two [`Mpm::reorder`]s of the particle storage (and the
+/// first step reorders: seeding order is arbitrary). Measured on the
+/// 64k-particle fluid: BENCHMARKS.md, session 10.
+const REORDER_EVERY: u64 = 16;
 
 /// Hints the CPU to load the `T` at `x` into the cache (every 64-byte
 /// line of it). Any address is allowed: a prefetch never faults.
