@@ -455,14 +455,15 @@ impl Pass {
                 std::mem::replace(&mut t.k, K),
             );
             let tables = [t.compounds.len(), t.cargs.len()];
-            t.nodes.push(Node::leaf(0, 0.0));
-            let vars = std::array::from_fn(|k| {
-                t.nodes.push(Node::leaf(k as u32, 1.0));
-                TapeDual {
-                    re: x[k],
-                    node: k as u32 + 1,
-                    pass: id,
-                }
+            // The dummy, then the variables (one capacity check).
+            t.nodes.extend(
+                std::iter::once(Node::leaf(0, 0.0))
+                    .chain((0..K as u32).map(|k| Node::leaf(k, 1.0))),
+            );
+            let vars = std::array::from_fn(|k| TapeDual {
+                re: x[k],
+                node: k as u32 + 1,
+                pass: id,
             });
             (
                 Self {
