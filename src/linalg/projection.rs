@@ -120,25 +120,33 @@ pub fn psd_above<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
         return false;
     }
     let tol = PSD_TOLERANCE * scale;
-    let mut a = *h;
-    for i in 0..K {
-        a[(i, i)] -= floor;
+    // Columns as fixed-size arrays, and every loop over the full 0..K with
+    // the triangle as a condition: the bounds are constants, so the
+    // compiler unrolls the whole elimination for the small K of elements
+    // (9: ≈ 100 instead of ≈ 140 ns per 9 × 9 block) and checks no index.
+    let mut a: [[f64; K]; K] = h.data.0;
+    for (i, col) in a.iter_mut().enumerate() {
+        col[i] -= floor;
     }
-    let a = a.as_mut_slice();
     for k in 0..K {
-        let d = a[k * K + k];
+        let d = a[k][k];
         if d > 0.0 {
             let inv = d.recip();
-            for j in k + 1..K {
-                let ljk = a[k * K + j] * inv;
-                if ljk != 0.0 {
-                    for i in j..K {
-                        a[j * K + i] -= a[k * K + i] * ljk;
+            for j in 0..K {
+                if j > k {
+                    let ljk = a[k][j] * inv;
+                    // Indexed, not iterated: this form unrolls (the
+                    // iterator form over a copied column measured 170 ns).
+                    #[allow(clippy::needless_range_loop)]
+                    for i in 0..K {
+                        if i >= j {
+                            a[j][i] -= a[k][i] * ljk;
+                        }
                     }
                 }
             }
         } else if d >= -tol {
-            if !a[k * K + k + 1..(k + 1) * K].iter().all(|x| x.abs() <= tol) {
+            if (0..K).any(|i| i > k && a[k][i].abs() > tol) {
                 return false;
             }
         } else {
