@@ -60,10 +60,10 @@ impl EnergyDensity for NeoHookean {
                 Evaluation::with_gradient(psi, p)
             }
             Need::Hessian(projection) => {
-                let e = self.closed_psi_stress_tangent::<D, DD>(f);
+                let (e, ln_j) = self.closed_psi_stress_tangent::<D, DD>(f);
                 if projection == Projection::None
                     || !e.value.is_finite()
-                    || self.clears_floor(f, e.hessian.as_slice(), projection.floor())
+                    || self.clears_floor(f, ln_j, e.hessian.as_slice(), projection.floor())
                 {
                     return e;
                 }
@@ -130,14 +130,15 @@ impl NeoHookean {
     }
 
     /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm
-    /// (+∞ with zero derivatives where inadmissible or beyond f64).
+    /// (+∞ with zero derivatives where inadmissible or beyond f64), and
+    /// that ln J (NaN where inadmissible).
     #[inline]
     fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> DensityEvaluation<D, DD> {
+    ) -> (DensityEvaluation<D, DD>, f64) {
         let Some((ln_j, g)) = ln_det(f).zip(inverse(f)) else {
-            return Evaluation::value_only(f64::INFINITY);
+            return (Evaluation::value_only(f64::INFINITY), f64::NAN);
         };
         let Lame { mu, lambda, .. } = self.lame;
         let mut e: DensityEvaluation<D, DD> = Evaluation {
@@ -150,7 +151,7 @@ impl NeoHookean {
             &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
             || finite_entries(f),
         );
-        e
+        (e, ln_j)
     }
 
     /// `true` when every eigenvalue of the tangent `a` at `f` (3D,
@@ -171,7 +172,14 @@ impl NeoHookean {
     /// so `true` here implies that test's `true`: the tangent it returns
     /// unchanged is the one [`project_isotropic`] would have returned.
     /// `false` leaves the decision to that test.
-    fn clears_floor<const D: usize>(&self, f: &SMatrix<f64, D, D>, a: &[f64], floor: f64) -> bool {
+    /// `ln_j` is ln J from the tangent's own evaluation (not recomputed).
+    fn clears_floor<const D: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        ln_j: f64,
+        a: &[f64],
+        floor: f64,
+    ) -> bool {
         let Lame { mu, lambda, .. } = self.lame;
         if D != 3 || lambda < 0.0 {
             return false;
@@ -186,7 +194,7 @@ impl NeoHookean {
             .map(|column| column.iter().map(|v| v.abs()).sum::<f64>())
             .fold(0.0, f64::max);
         let mu_floor = mu - floor - 1e-8 * radius;
-        let c = mu - lambda * j.ln();
+        let c = mu - lambda * ln_j;
         if !(mu_floor > 0.0 && radius.is_finite()) {
             return false;
         }
