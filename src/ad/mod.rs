@@ -26,6 +26,12 @@
 //! Sums and products with constants contribute nothing, so the generic code
 //! users write (nalgebra products that multiply by `T::one()`, folds from
 //! `T::zero()`) costs little, and small values keep user-code copies cheap.
+//! The helpers [`crate::math::det`] and [`crate::math::norm_squared`] (so
+//! `first_invariant`, `ln_det`) of a matrix of the pass's variables record
+//! ONE node each, with their closed-form first and second derivatives
+//! (`src/ad/compound.rs`), instead of the 14 or 17 operations of their
+//! arithmetic: writing ψ with them is what makes a ψ(F)-only Neo-Hookean
+//! cost 2× the hand-coded kernel rather than 3×.
 //!
 //! # Cost
 //!
