@@ -23,12 +23,14 @@
 //!    unary φ(u) contributes v̄ φ''(u) ∇u∇uᵀ. Products of two entries of F
 //!    (one-hot gradients) touch a single Hessian entry.
 //!
-//! Sums with constants, and products with the constants 0 and 1, record
-//! nothing. Nothing is allocated once the thread-local tape has grown to the size of
-//! the largest function evaluated on the thread. Passes nest (a function may
-//! itself start a pass); a number used outside the pass that created it is a
-//! programming error and panics with a clear message instead of returning
-//! wrong derivatives.
+//! A compound operation of many arguments with closed-form derivatives
+//! (det F, ‖F‖²: [`compound`]) is one node whose Hessian contribution comes
+//! from its kind. Sums with constants, and products with the constants 0
+//! and 1, record nothing. Nothing is allocated once the thread-local tape
+//! has grown to the size of the largest function evaluated on the thread.
+//! Passes nest (a function may itself start a pass); a number used outside
+//! the pass that created it is a programming error and panics with a clear
+//! message instead of returning wrong derivatives.
 
 use super::compound::Kind;
 use super::elementary::second_order_functions;
@@ -112,8 +114,8 @@ struct Tape {
     work: Vec<u32>,
     /// Variables of the innermost active pass (K).
     k: usize,
-    /// The compound operations ([`compound`]) of the active passes, their
-    /// arguments and their second-derivative entries.
+    /// The compound operations ([`compound`]) of the active passes and
+    /// their arguments.
     compounds: Vec<Compound>,
     cargs: Vec<CompoundArg>,
 }
