@@ -45,7 +45,7 @@ mod invariant_models;
 use invariant_models::NeoHookeanInv as NeoHookeanInvariants;
 #[path = "../tests/common/fiber_psi.rs"]
 mod fiber_psi;
-use fiber_psi::FiberPsi;
+use fiber_psi::{FiberPsi, FiberPsiI4};
 
 fn lame() -> Lame {
     Lame::from_young_poisson(1e5, 0.4).expect("valid parameters")
@@ -149,6 +149,7 @@ fn newton(c: &mut Criterion) {
         k2: 5.0,
     };
     newton_family(c, "psi-Fiber", fiber);
+    newton_family(c, "psi-FiberI4", FiberPsiI4(fiber));
     // Invariants (IsotropicDensity).
     newton_family(c, "inv-NeoHookean", NeoHookeanInvariants(l));
     newton_family(

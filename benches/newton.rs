@@ -51,7 +51,7 @@ use std::time::{Duration, Instant};
 
 #[path = "../tests/common/fiber_psi.rs"]
 mod fiber_psi;
-use fiber_psi::FiberPsi;
+use fiber_psi::{FiberPsi, FiberPsiI4};
 
 fn problem(n: usize) -> System {
     let mut sys = System::new();
@@ -184,9 +184,10 @@ fn cube(n: usize) -> System {
 }
 
 /// The cube with the material `material`: `neo_hookean` (the built-in,
-/// hand-coded) or `psi_fiber` (the same Neo-Hookean plus a fiber term along
+/// hand-coded), `psi_fiber` (the same Neo-Hookean plus a fiber term along
 /// the cantilever's axis x, k₁ = μ, k₂ = 5, written as ψ(F) only: every
-/// derivative from AD; `tests/common/fiber_psi.rs`).
+/// derivative from AD; `tests/common/fiber_psi.rs`) or `psi_fiber_i4` (the
+/// same with I₄ from the prelude's `fourth_invariant`).
 fn cube_of(n: usize, material: &str) -> System {
     let mesh = tet_box([n; 3], Vector3::new(1.0, 1.0, 1.0));
     let mut sys = System::new();
@@ -201,6 +202,15 @@ fn cube_of(n: usize, material: &str) -> System {
                 k2: 5.0,
             };
             sys.add_tet_mesh("cube", &mesh, fiber, 1000.0)
+        }
+        "psi_fiber_i4" => {
+            let fiber = FiberPsi {
+                lame,
+                a: Vector3::x(),
+                k1: lame.mu,
+                k2: 5.0,
+            };
+            sys.add_tet_mesh("cube", &mesh, FiberPsiI4(fiber), 1000.0)
         }
         other => panic!("unknown material {other}"),
     }

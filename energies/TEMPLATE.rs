@@ -29,9 +29,10 @@
 //! - use the prelude's [`det`], [`cofactor`], [`inverse`],
 //!   [`first_invariant`], [`green_strain`], [`polar`], … rather than
 //!   nalgebra's `determinant()` or decompositions, which dual numbers lack
-//!   (and [`det`], [`ln_det`], [`first_invariant`], [`norm_squared`] are
-//!   single operations with closed-form derivatives on the AD tape: faster
-//!   than the same products written out);
+//!   (and [`det`], [`ln_det`], [`first_invariant`], [`norm_squared`],
+//!   [`fourth_invariant`] are single operations with closed-form
+//!   derivatives on the AD tape: faster than the same products written
+//!   out);
 //! - branching on the state is fine (`if j <= 0.0`): comparisons look at the
 //!   real part only;
 //! - where the model is undefined (e.g. J ≤ 0 with ln J), return

@@ -1,11 +1,12 @@
-//! Closed-form primitives of the second-order tape: det F and ‖A‖²_F, each
-//! recorded as ONE node ([`super::tape::compound`]) with its gradient and
+//! Closed-form primitives of the second-order tape: det F, ‖A‖²_F and the
+//! fiber invariant I₄ = ‖Fa‖², each recorded as ONE node ([`super::tape::compound`]) with its gradient and
 //! its [`Kind`], which gives the second derivatives, instead of the 14
 //! (det) or 17 (‖F‖²) nodes of its arithmetic.
 //!
-//! [`crate::math::det`] and [`crate::math::norm_squared`] (hence
-//! `first_invariant`, `ln_det`, `third_invariant`) try these first for a
-//! second-order scalar. They answer only for the tape's own number, whose
+//! [`crate::math::det`], [`crate::math::norm_squared`] (hence
+//! `first_invariant`, `ln_det`, `third_invariant`) and
+//! [`crate::math::fourth_invariant`] try these first for a second-order
+//! scalar. They answer only for the tape's own number, whose
 //! arguments are the pass's variables or their scalings, and only where the
 //! plain formulas are finite; every other scalar, and the tape in any other
 //! case, takes the plain arithmetic. The derivatives are the same either
@@ -20,7 +21,7 @@ use num_dual::DualStruct;
 use std::any::Any;
 
 /// What a compound node computes, and so its second derivatives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) enum Kind {
     /// det of a 2 × 2 matrix (column-major entries).
     Det2,
@@ -28,6 +29,9 @@ pub(crate) enum Kind {
     Det3,
     /// The sum of the squares of n entries.
     SumOfSquares(u8),
+    /// ‖F a‖² of a D × D matrix (column-major entries) and a fixed a:
+    /// ∂²/∂F_ij∂F_kl = 2 δ_ik a_j a_l.
+    FiberStretch { dim: u8, a: [f64; 3] },
 }
 
 /// The nonzero second derivatives of det F, 3 × 3, one per unordered pair
@@ -85,6 +89,16 @@ impl Kind {
                     add(p, p, 2.0);
                 }
             }
+            Kind::FiberStretch { dim, a } => {
+                let d = dim as usize;
+                for i in 0..d {
+                    for j in 0..d {
+                        for l in j..d {
+                            add(i + d * j, i + d * l, 2.0 * a[j] * a[l]);
+                        }
+                    }
+                }
+            }
         }
     }
 }
@@ -137,4 +151,27 @@ pub(crate) fn norm_squared<T: Real, const D: usize>(a: &SMatrix<T, D, D>) -> Opt
         y,
         g.as_slice(),
     )?)
+}
+
+/// I₄ = ‖F a‖² as one tape node with gradient 2 (F a) aᵀ (`a` holds the
+/// first D entries of the fiber direction). `None` unless `T` is the tape's
+/// scalar, F's entries have one-variable gradients, and I₄ is finite.
+#[inline]
+pub(crate) fn fourth_invariant<T: Real, const D: usize>(
+    f: &SMatrix<T, D, D>,
+    a: &[f64; 3],
+) -> Option<T> {
+    let f = on_tape(f)?;
+    let re = f.map(|v| v.re());
+    let y = crate::math::fourth_invariant(&re, &nalgebra::Vector3::from(*a));
+    if !y.is_finite() {
+        return None;
+    }
+    let fa: [f64; D] = std::array::from_fn(|i| (0..D).fold(0.0, |s, k| s + re[(i, k)] * a[k]));
+    let g = SMatrix::<f64, D, D>::from_fn(|i, j| 2.0 * fa[i] * a[j]);
+    let kind = Kind::FiberStretch {
+        dim: D as u8,
+        a: *a,
+    };
+    from_tape(compound(kind, f.as_slice(), y, g.as_slice())?)
 }

@@ -26,11 +26,11 @@
 //! Sums and products with constants contribute nothing, so the generic code
 //! users write (nalgebra products that multiply by `T::one()`, folds from
 //! `T::zero()`) costs little, and small values keep user-code copies cheap.
-//! The helpers [`crate::math::det`] and [`crate::math::norm_squared`] (so
-//! `first_invariant`, `ln_det`) of a matrix of the pass's variables record
-//! ONE node each, with their closed-form first and second derivatives
-//! (`src/ad/compound.rs`), instead of the 14 or 17 operations of their
-//! arithmetic: writing ψ with them is what makes a ψ(F)-only Neo-Hookean
+//! The helpers [`crate::math::det`], [`crate::math::norm_squared`] (so
+//! `first_invariant`, `ln_det`) and [`crate::math::fourth_invariant`] of a
+//! matrix of the pass's variables record ONE node each, with their
+//! closed-form first and second derivatives (`src/ad/compound.rs`), instead
+//! of the dozen or more operations of their arithmetic: writing ψ with them is what makes a ψ(F)-only Neo-Hookean
 //! cost 2× the hand-coded kernel rather than 3×.
 //!
 //! # Cost
@@ -509,16 +509,17 @@ mod tests {
         check_material::<_, 3, 9>("Arap", Arap::new(l), true);
     }
 
-    /// det and ‖·‖² (one compound tape node each where their arguments are
-    /// the variables or their scalings) on every pattern of arguments: F
-    /// itself, a scaled and shifted F, Fᵀ (the variables permuted), entries
-    /// repeated, constants mixed in, and F² (dense arguments: the plain
-    /// arithmetic).
+    /// det, ‖·‖² and I₄ (one compound tape node each where their arguments
+    /// are the variables or their scalings) on every pattern of arguments:
+    /// F itself, a scaled and shifted F, Fᵀ (the variables permuted),
+    /// entries repeated, constants mixed in, and F² (dense arguments: the
+    /// plain arithmetic).
     struct Compounds;
 
     impl EnergyDensity for Compounds {
         fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-            use crate::math::{det, norm_squared};
+            use crate::math::{det, fourth_invariant, norm_squared};
+            let a = Vector3::new(0.6, -0.48, 0.64); // unit
             let scaled = f * T::from(2.0) - SMatrix::<T, D, D>::identity() * T::from(0.5);
             let mut mixed = f.transpose();
             mixed[(0, 0)] = f[(1, 1)]; // F₁₁ twice, at (0, 0) and (1, 1)
@@ -532,6 +533,9 @@ mod tests {
                 norm_squared(&mixed).sqrt(),
                 norm_squared(&scaled) * det(&scaled),
                 det(&product).ln() * norm_squared(&product),
+                (fourth_invariant(f, &a) - 1.0).powi(2) * 3.0,
+                fourth_invariant(&scaled, &a).sqrt() * det(f),
+                fourth_invariant(&mixed, &a) * fourth_invariant(&product, &a),
             ];
             terms.iter().fold(T::zero(), |acc, t| acc + *t)
         }
@@ -553,6 +557,15 @@ mod tests {
                 &format!("compounds D={D} ∂P/∂F"),
                 a.as_slice(),
                 h.as_slice(),
+                1e-12,
+            );
+            // The first-order chain rules of the same helpers (the forward
+            // pass of a gradient request).
+            let p_fwd = first_piola(&Compounds, f);
+            assert_close(
+                &format!("compounds D={D} P forward"),
+                p_fwd.as_slice(),
+                g.as_slice(),
                 1e-12,
             );
         }

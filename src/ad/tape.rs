@@ -967,14 +967,18 @@ mod tests {
         let n0 = recorded();
         let (j, i1) = (det(&f), norm_squared(&f));
         assert_eq!(recorded(), n0 + 2, "one compound node each");
+        let i4 = crate::math::fourth_invariant(&f, &nalgebra::Vector3::new(0.6, 0.0, 0.8));
+        assert_eq!(recorded(), n0 + 3);
         let _ = det(&(f * f));
         assert!(recorded() > n0 + 10, "dense arguments take the arithmetic");
-        let y = j * i1;
+        let y = j * i1 + i4 * i4;
         let mut g = [0.0; 9];
         let mut h = SMatrix::<f64, 9, 9>::zeros();
         let value = pass.hessian(y, &mut g, &mut h);
         let fr = SMatrix::<f64, 3, 3>::from_column_slice(&x);
-        assert_eq!(value, det(&fr) * norm_squared(&fr));
+        let a = nalgebra::Vector3::new(0.6, 0.0, 0.8);
+        let i4r = crate::math::fourth_invariant(&fr, &a);
+        assert_eq!(value, det(&fr) * norm_squared(&fr) + i4r * i4r);
         assert_eq!(h, h.transpose());
     }
 }

@@ -246,6 +246,32 @@ pub fn first_invariant<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> T {
     norm_squared(f)
 }
 
+/// The fiber invariant I₄ = a·Ca = ‖F a‖² (C = FᵀF) of the unit fiber
+/// direction `a` in the rest configuration (in 2D, its (x, y) part): the
+/// squared stretch of the fibers. For a first-order dual scalar, the chain
+/// rule ∂I₄ = 2 (F a) aᵀ : ∂F; on the second-order tape, one operation with
+/// its closed-form derivatives (∂²I₄/∂F_ij∂F_kl = 2 δ_ik a_j a_l).
+#[inline]
+pub fn fourth_invariant<T: Real, const D: usize>(f: &SMatrix<T, D, D>, a: &Vector3<f64>) -> T {
+    let () = AssertDim::<D>::OK;
+    if T::NDERIV == 1 {
+        let re = f.map(|v| v.re());
+        let fa: [f64; D] = std::array::from_fn(|i| (0..D).fold(0.0, |s, k| s + re[(i, k)] * a[k]));
+        let y = fa.iter().fold(0.0, |s, x| s + x * x);
+        if y.is_finite() {
+            let g = SMatrix::<f64, D, D>::from_fn(|i, j| 2.0 * fa[i] * a[j]);
+            return first_order(y, f.iter(), g.iter().copied());
+        }
+    }
+    if T::NDERIV == 2 {
+        if let Some(y) = crate::ad::compound::fourth_invariant(f, &[a.x, a.y, a.z]) {
+            return y;
+        }
+    }
+    let fa: [T; D] = std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * a[k]));
+    fa.iter().fold(T::zero(), |s, &x| s + x * x)
+}
+
 /// Third invariant of the right Cauchy–Green tensor, I₃ = det(FᵀF) = J².
 #[inline]
 pub fn third_invariant<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> T {

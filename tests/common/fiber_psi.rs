@@ -21,8 +21,9 @@ pub struct FiberPsi {
     pub k2: f64,
 }
 
-impl EnergyDensity for FiberPsi {
-    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+impl FiberPsi {
+    /// ψ with I₄ from `i4` (called only where J > 0).
+    fn psi_with<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>, i4: impl FnOnce() -> T) -> T {
         let j = det(f);
         if j <= 0.0 {
             return T::from(f64::INFINITY);
@@ -31,14 +32,34 @@ impl EnergyDensity for FiberPsi {
         let ln_j = j.ln();
         let nh =
             (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
-        // F a, then I₄ = |F a|².
-        let fa: [T; D] =
-            std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
-        let i4 = fa.iter().fold(T::zero(), |s, v| s + *v * *v);
+        let i4 = i4();
         if i4 <= 1.0 {
             return nh;
         }
         let e = i4 - 1.0;
         nh + ((e * e * self.k2).exp() - 1.0) * (0.5 * self.k1 / self.k2)
+    }
+}
+
+impl EnergyDensity for FiberPsi {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        self.psi_with(f, || {
+            // F a, then I₄ = |F a|², written out.
+            let fa: [T; D] =
+                std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
+            fa.iter().fold(T::zero(), |s, v| s + *v * *v)
+        })
+    }
+}
+
+/// The same material with I₄ from the prelude's `fourth_invariant` (one
+/// operation with closed-form derivatives on the AD tape) instead of
+/// written out.
+#[derive(Debug, Clone, Copy)]
+pub struct FiberPsiI4(pub FiberPsi);
+
+impl EnergyDensity for FiberPsiI4 {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        self.0.psi_with(f, || fourth_invariant(f, &self.0.a))
     }
 }
