@@ -1,24 +1,24 @@
 //! Closed-form primitives of the second-order tape: det F, ‖A‖²_F and the
-//! fiber invariant I₄ = ‖Fa‖², each recorded as ONE node ([`super::tape::compound`]) with its gradient and
-//! its [`Kind`], which gives the second derivatives, instead of the 14
-//! (det) or 17 (‖F‖²) nodes of its arithmetic.
+//! fiber invariant I₄ = ‖Fa‖², each recorded as ONE node
+//! ([`super::tape::compound`]) with its gradient and its [`Kind`], which
+//! gives the second derivatives, instead of the dozen or more nodes of its
+//! arithmetic.
 //!
 //! [`crate::math::det`], [`crate::math::norm_squared`] (hence
 //! `first_invariant`, `ln_det`, `third_invariant`) and
-//! [`crate::math::fourth_invariant`] try these first for a second-order
-//! scalar. They answer only for the tape's own number, whose
-//! arguments are the pass's variables or their scalings, and only where the
-//! plain formulas are finite; every other scalar, and the tape in any other
-//! case, takes the plain arithmetic. The derivatives are the same either
-//! way, to rounding (the arithmetic's adjoints sum the same products in
-//! another order).
+//! [`crate::math::fourth_invariant`] compute the value and gradient from
+//! the real parts (as they do for first-order duals) and hand them to
+//! [`closed_form`]. It answers only for the tape's own number, whose
+//! arguments are the pass's variables or their scalings, and the helpers
+//! call it only where the plain formulas are finite; every other scalar,
+//! and the tape in any other case, takes the plain arithmetic. The
+//! derivatives are the same either way, to rounding (the arithmetic's
+//! adjoints sum the same products in another order).
 
 use super::tape::{MAX_ARGS, TapeDual, compound};
-use crate::math::{all_finite, cofactor};
 use crate::scalar::Real;
 use nalgebra::SMatrix;
-use num_dual::DualStruct;
-use std::any::Any;
+use std::any::{Any, TypeId};
 
 /// What a compound node computes, and so its second derivatives.
 #[derive(Clone, Copy, Debug)]
@@ -103,75 +103,24 @@ impl Kind {
     }
 }
 
-/// `m` as a matrix of tape numbers, when `T` is the tape's scalar.
+/// `T` is the tape's scalar (a check the compiler folds to a constant).
 #[inline(always)]
-fn on_tape<T: Real, const R: usize, const C: usize>(
-    m: &SMatrix<T, R, C>,
-) -> Option<&SMatrix<TapeDual, R, C>> {
-    (m as &dyn Any).downcast_ref()
+pub(crate) fn on_tape<T: Real>() -> bool {
+    TypeId::of::<T>() == TypeId::of::<TapeDual>()
 }
 
-/// A tape number as `T` (which is the tape's scalar: see [`on_tape`]).
-#[inline(always)]
-fn from_tape<T: Real>(y: TapeDual) -> Option<T> {
-    (&y as &dyn Any).downcast_ref().copied()
-}
-
-/// det F as one tape node with gradient cof F. `None` unless `T` is the
-/// tape's scalar, F's entries have one-variable gradients, and F, cof F and
-/// J are finite.
+/// y = φ(x) of kind `kind` as one tape node, from the value `y` and the
+/// gradient `g` (∂φ/∂xᵢ) its caller computed in closed form. `None` unless
+/// `T` is the tape's scalar and x's entries have one-variable gradients;
+/// the caller then computes φ with plain arithmetic.
 #[inline]
-pub(crate) fn det<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> Option<T> {
-    let f = on_tape(f)?;
-    let re = f.map(|v| v.re());
-    let cof = cofactor(&re);
-    let j = crate::math::det(&re);
-    if !(all_finite(re.as_slice()) && all_finite(cof.as_slice()) && j.is_finite()) {
-        return None;
-    }
-    let kind = if D == 2 { Kind::Det2 } else { Kind::Det3 };
-    from_tape(compound(kind, f.as_slice(), j, cof.as_slice())?)
-}
-
-/// ‖A‖²_F as one tape node with gradient 2A. `None` unless `T` is the
-/// tape's scalar, A's entries have one-variable gradients, and ‖A‖² is
-/// finite.
-#[inline]
-pub(crate) fn norm_squared<T: Real, const D: usize>(a: &SMatrix<T, D, D>) -> Option<T> {
-    let a = on_tape(a)?;
-    let re = a.map(|v| v.re());
-    let y = crate::math::ddot(&re, &re);
-    if !y.is_finite() {
-        return None;
-    }
-    let g = re * 2.0;
-    from_tape(compound(
-        Kind::SumOfSquares((D * D) as u8),
-        a.as_slice(),
-        y,
-        g.as_slice(),
-    )?)
-}
-
-/// I₄ = ‖F a‖² as one tape node with gradient 2 (F a) aᵀ (`a` holds the
-/// first D entries of the fiber direction). `None` unless `T` is the tape's
-/// scalar, F's entries have one-variable gradients, and I₄ is finite.
-#[inline]
-pub(crate) fn fourth_invariant<T: Real, const D: usize>(
-    f: &SMatrix<T, D, D>,
-    a: &[f64; 3],
+pub(crate) fn closed_form<T: Real, const R: usize, const C: usize>(
+    kind: Kind,
+    x: &SMatrix<T, R, C>,
+    y: f64,
+    g: &SMatrix<f64, R, C>,
 ) -> Option<T> {
-    let f = on_tape(f)?;
-    let re = f.map(|v| v.re());
-    let y = crate::math::fourth_invariant(&re, &nalgebra::Vector3::from(*a));
-    if !y.is_finite() {
-        return None;
-    }
-    let fa: [f64; D] = std::array::from_fn(|i| (0..D).fold(0.0, |s, k| s + re[(i, k)] * a[k]));
-    let g = SMatrix::<f64, D, D>::from_fn(|i, j| 2.0 * fa[i] * a[j]);
-    let kind = Kind::FiberStretch {
-        dim: D as u8,
-        a: *a,
-    };
-    from_tape(compound(kind, f.as_slice(), y, g.as_slice())?)
+    let x = (x as &dyn Any).downcast_ref::<SMatrix<TapeDual, R, C>>()?;
+    let y = compound(kind, x.as_slice(), y, g.as_slice())?;
+    (&y as &dyn Any).downcast_ref::<T>().copied()
 }

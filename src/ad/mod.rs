@@ -471,19 +471,35 @@ mod tests {
         }
     }
 
+    /// The tape's ψ, P and ∂P/∂F against num-dual's at `f` (ψ to 1e-13,
+    /// the derivatives to 1e-12 relative); returns num-dual's P.
+    fn tape_matches_num_dual<M: EnergyDensity, const D: usize, const DD: usize>(
+        what: &str,
+        m: &M,
+        f: &SMatrix<f64, D, D>,
+    ) -> SVector<f64, DD> {
+        let (psi, g, h) = reference::<_, D, DD>(m, f);
+        let (e, p, a) = psi_stress_tangent::<_, D, DD>(m, f);
+        assert_close(&format!("{what} D={D} ψ"), &[e], &[psi], 1e-13);
+        assert_close(
+            &format!("{what} D={D} P"),
+            p.as_slice(),
+            g.as_slice(),
+            1e-12,
+        );
+        assert_close(
+            &format!("{what} D={D} ∂P/∂F"),
+            a.as_slice(),
+            h.as_slice(),
+            1e-12,
+        );
+        g
+    }
+
     #[test]
     fn every_elementary_function_of_the_tape_matches_num_dual() {
         fn one<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) {
-            let (psi, g, h) = reference::<_, D, DD>(&Elementary, f);
-            let (e, p, a) = psi_stress_tangent::<_, D, DD>(&Elementary, f);
-            assert_close(&format!("tape D={D} ψ"), &[e], &[psi], 1e-13);
-            assert_close(&format!("tape D={D} P"), p.as_slice(), g.as_slice(), 1e-12);
-            assert_close(
-                &format!("tape D={D} ∂P/∂F"),
-                a.as_slice(),
-                h.as_slice(),
-                1e-12,
-            );
+            tape_matches_num_dual::<_, D, DD>("tape", &Elementary, f);
         }
         one::<2, 4>(&Matrix2::new(1.1, 0.3, -0.1, 0.9));
         one::<3, 9>(&Matrix3::new(
@@ -544,21 +560,7 @@ mod tests {
     #[test]
     fn compound_nodes_match_num_dual_for_every_argument_pattern() {
         fn one<const D: usize, const DD: usize>(f: &SMatrix<f64, D, D>) {
-            let (psi, g, h) = reference::<_, D, DD>(&Compounds, f);
-            let (e, p, a) = psi_stress_tangent::<_, D, DD>(&Compounds, f);
-            assert_close(&format!("compounds D={D} ψ"), &[e], &[psi], 1e-13);
-            assert_close(
-                &format!("compounds D={D} P"),
-                p.as_slice(),
-                g.as_slice(),
-                1e-12,
-            );
-            assert_close(
-                &format!("compounds D={D} ∂P/∂F"),
-                a.as_slice(),
-                h.as_slice(),
-                1e-12,
-            );
+            let g = tape_matches_num_dual::<_, D, DD>("compounds", &Compounds, f);
             // The first-order chain rules of the same helpers (the forward
             // pass of a gradient request).
             let p_fwd = first_piola(&Compounds, f);

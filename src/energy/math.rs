@@ -4,6 +4,7 @@
 //! `ComplexField`, which nested dual numbers do not implement; these helpers
 //! need only field operations, so AD flows through them.
 
+use crate::ad::compound::{Kind, closed_form, on_tape};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -39,21 +40,28 @@ fn first_order<'a, T: Real + 'a>(
 /// Determinant of a 2×2 or 3×3 matrix, det F = J.
 ///
 /// For a first-order dual scalar, the value and cof F from the real parts
-/// and the chain rule ∂J = cof F : ∂F.
+/// and the chain rule ∂J = cof F : ∂F; on the second-order tape, one
+/// operation with that gradient and its closed-form second derivatives
+/// (∂²J/∂F_ia∂F_kb = ε_ikm ε_abc F_mc in 3D).
 #[inline]
 pub fn det<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> T {
     let () = AssertDim::<D>::OK;
-    if T::NDERIV == 1 {
+    let tape = on_tape::<T>();
+    if T::NDERIV == 1 || tape {
         let re = f.map(|v| v.re());
         let cof = cofactor(&re);
         // (Beyond f64, the plain products below give the usual ±∞ / NaN.)
         if all_finite(re.as_slice()) && all_finite(cof.as_slice()) {
-            return first_order(det(&re), f.iter(), cof.iter().copied());
-        }
-    }
-    if T::NDERIV == 2 {
-        if let Some(j) = crate::ad::compound::det(f) {
-            return j;
+            let j = det(&re);
+            if !tape {
+                return first_order(j, f.iter(), cof.iter().copied());
+            }
+            let kind = if D == 2 { Kind::Det2 } else { Kind::Det3 };
+            if j.is_finite() {
+                if let Some(j) = closed_form(kind, f, j, &cof) {
+                    return j;
+                }
+            }
         }
     }
     if D == 2 {
@@ -221,20 +229,23 @@ pub fn ddot<T: Real, const D: usize>(a: &SMatrix<T, D, D>, b: &SMatrix<T, D, D>)
 }
 
 /// Squared Frobenius norm ‖A‖²_F = A : A (for a first-order dual scalar:
-/// the chain rule ∂‖A‖² = 2A : ∂A).
+/// the chain rule ∂‖A‖² = 2A : ∂A; on the second-order tape, one operation
+/// with that gradient and the Hessian 2I).
 #[inline]
 pub fn norm_squared<T: Real, const D: usize>(a: &SMatrix<T, D, D>) -> T {
-    if T::NDERIV == 1 {
+    let tape = on_tape::<T>();
+    if T::NDERIV == 1 || tape {
         let re = a.map(|v| v.re());
         let y = ddot(&re, &re);
         // A finite ‖A‖² has finite entries and a finite gradient 2A.
         if y.is_finite() {
-            return first_order(y, a.iter(), re.iter().map(|v| 2.0 * v));
-        }
-    }
-    if T::NDERIV == 2 {
-        if let Some(y) = crate::ad::compound::norm_squared(a) {
-            return y;
+            let g = re * 2.0;
+            if !tape {
+                return first_order(y, a.iter(), g.iter().copied());
+            }
+            if let Some(y) = closed_form(Kind::SumOfSquares((D * D) as u8), a, y, &g) {
+                return y;
+            }
         }
     }
     ddot(a, a)
@@ -254,18 +265,23 @@ pub fn first_invariant<T: Real, const D: usize>(f: &SMatrix<T, D, D>) -> T {
 #[inline]
 pub fn fourth_invariant<T: Real, const D: usize>(f: &SMatrix<T, D, D>, a: &Vector3<f64>) -> T {
     let () = AssertDim::<D>::OK;
-    if T::NDERIV == 1 {
+    let tape = on_tape::<T>();
+    if T::NDERIV == 1 || tape {
         let re = f.map(|v| v.re());
         let fa: [f64; D] = std::array::from_fn(|i| (0..D).fold(0.0, |s, k| s + re[(i, k)] * a[k]));
         let y = fa.iter().fold(0.0, |s, x| s + x * x);
         if y.is_finite() {
             let g = SMatrix::<f64, D, D>::from_fn(|i, j| 2.0 * fa[i] * a[j]);
-            return first_order(y, f.iter(), g.iter().copied());
-        }
-    }
-    if T::NDERIV == 2 {
-        if let Some(y) = crate::ad::compound::fourth_invariant(f, &[a.x, a.y, a.z]) {
-            return y;
+            if !tape {
+                return first_order(y, f.iter(), g.iter().copied());
+            }
+            let kind = Kind::FiberStretch {
+                dim: D as u8,
+                a: [a.x, a.y, a.z],
+            };
+            if let Some(y) = closed_form(kind, f, y, &g) {
+                return y;
+            }
         }
     }
     let fa: [T; D] = std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * a[k]));
