@@ -57,22 +57,17 @@ impl EnergyDensity for Corotated {
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
+        // One evaluation, filled in place and returned from one place.
+        let mut e: DensityEvaluation<D, DD> = Evaluation::value_only(f64::INFINITY);
         match need {
-            Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => {
-                let (psi, p) = self.closed_psi_stress(f);
-                Evaluation::with_gradient(psi, p)
-            }
+            Need::Energy => e.value = self.psi(f),
+            Need::Gradient => (e.value, e.gradient) = self.closed_psi_stress(f),
             Need::Hessian(projection) => {
-                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
-                let hessian = self.closed_projection(f, &a, projection);
-                Evaluation {
-                    value,
-                    gradient,
-                    hessian,
-                }
+                e.value = self.closed_psi_stress_tangent_into(f, &mut e.gradient, &mut e.hessian);
+                self.closed_projection_in_place(f, &mut e.hessian, projection);
             }
         }
+        e
     }
 }
 
@@ -98,37 +93,39 @@ impl Corotated {
 
     /// ψ, P and ∂P/∂F sharing one polar decomposition; +∞ with zero
     /// derivatives where any of them leaves f64.
-    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
+    fn closed_psi_stress_tangent_into<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+        p: &mut SMatrix<f64, D, D>,
+        a: &mut SMatrix<f64, DD, DD>,
+    ) -> f64 {
         let Some((r, s)) = polar(f) else {
-            return (f64::INFINITY, SMatrix::zeros(), SMatrix::zeros());
+            return f64::INFINITY;
         };
-        let mut p = self.stress_from_polar(f, &r, &s);
-        let mut a: SMatrix<f64, DD, DD> = self.tangent_from_polar(&r, &s);
-        let psi = overflow_to_inadmissible(
+        *p = self.stress_from_polar(f, &r, &s);
+        *a = self.tangent_from_polar(&r, &s);
+        overflow_to_inadmissible(
             self.psi_from_polar(f, &r, &s),
             &mut [p.as_mut_slice(), a.as_mut_slice()],
             || finite_entries(f),
-        );
-        (psi, p, a)
+        )
     }
 
     /// Analytic eigensystem on σ ≥ 0 (the orthogonal polar factor), with
     /// ψᵢ = 2μ(σᵢ − 1) + λ(Σσ − 3): shear 2μ, rotation
     /// 2μ + (2λ(Σσ − 3) − 4μ)/(σᵢ + σⱼ), scaling 2μ δᵢⱼ + λ.
-    fn closed_projection<const D: usize, const DD: usize>(
+    fn closed_projection_in_place<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-        a: &SMatrix<f64, DD, DD>,
+        hessian: &mut SMatrix<f64, DD, DD>,
         projection: Projection,
-    ) -> SMatrix<f64, DD, DD> {
+    ) {
         if inverse(f).is_none() {
-            return SMatrix::zeros();
+            hessian.fill(0.0);
+            return;
         }
         let Lame { mu, lambda, .. } = self.lame;
-        let mut hessian: SMatrix<f64, DD, DD> = project_isotropic(f, a, projection, false, |s| {
+        project_isotropic_in_place(f, hessian, projection, false, |s| {
             let tr = s.sum() - 3.0;
             StretchHessian {
                 scaling: Matrix3::from_fn(|a, b| if a == b { 2.0 * mu + lambda } else { lambda }),
@@ -138,7 +135,6 @@ impl Corotated {
             }
         });
         overflow_to_inadmissible(0.0, &mut [hessian.as_mut_slice()], || finite_entries(f));
-        hessian
     }
 }
 

@@ -53,26 +53,23 @@ impl EnergyDensity for NeoHookean {
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
+        // One evaluation, filled in place and returned from one place (so
+        // that it is built in the caller's slot, not copied there).
+        let mut e = Evaluation::value_only(f64::INFINITY);
         match need {
-            Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => {
-                let (psi, p) = self.closed_psi_stress(f);
-                Evaluation::with_gradient(psi, p)
-            }
+            Need::Energy => e.value = self.psi(f),
+            Need::Gradient => (e.value, e.gradient) = self.closed_psi_stress(f),
             Need::Hessian(projection) => {
-                let (e, ln_j) = self.closed_psi_stress_tangent::<D, DD>(f);
-                if projection == Projection::None
-                    || !e.value.is_finite()
-                    || self.clears_floor(f, ln_j, e.hessian.as_slice(), projection.floor())
+                if let Some(ln_j) = self.closed_psi_stress_tangent_into::<D, DD>(f, &mut e)
+                    && projection != Projection::None
+                    && e.value.is_finite()
+                    && !self.clears_floor(f, ln_j, e.hessian.as_slice(), projection.floor())
                 {
-                    return e;
-                }
-                Evaluation {
-                    hessian: self.closed_projection(f, &e.hessian, projection),
-                    ..e
+                    self.closed_projection_in_place(f, &mut e.hessian, projection);
                 }
             }
         }
+        e
     }
 
     /// One vertex's blocks: the closed form in the type docs for the exact
@@ -129,36 +126,34 @@ impl NeoHookean {
         (psi, p)
     }
 
-    /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm
-    /// (+∞ with zero derivatives where inadmissible or beyond f64), and
-    /// that ln J (NaN where inadmissible).
+    /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm,
+    /// written into `e` (a zero evaluation): +∞ with zero derivatives where
+    /// beyond f64, and `None` with `e` untouched where inadmissible.
+    /// Returns that ln J.
     #[inline]
-    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
+    fn closed_psi_stress_tangent_into<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> (DensityEvaluation<D, DD>, f64) {
-        let Some((ln_j, g)) = ln_det(f).zip(inverse(f)) else {
-            return (Evaluation::value_only(f64::INFINITY), f64::NAN);
-        };
+        e: &mut DensityEvaluation<D, DD>,
+    ) -> Option<f64> {
+        let (ln_j, g) = ln_det(f).zip(inverse(f))?;
         let Lame { mu, lambda, .. } = self.lame;
-        let mut e: DensityEvaluation<D, DD> = Evaluation {
-            value: self.psi_from(f, ln_j),
-            gradient: f * mu + g.transpose() * (lambda * ln_j - mu),
-            hessian: self.tangent_from_inverse(&g, ln_j),
-        };
+        e.value = self.psi_from(f, ln_j);
+        e.gradient = f * mu + g.transpose() * (lambda * ln_j - mu);
+        self.tangent_from_inverse_into(&g, ln_j, &mut e.hessian);
         e.value = overflow_to_inadmissible(
             e.value,
             &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
             || finite_entries(f),
         );
-        (e, ln_j)
+        Some(ln_j)
     }
 
     /// `true` when every eigenvalue of the tangent `a` at `f` (3D,
     /// admissible) is at least `floor` plus a relative margin, shown from
     /// bounds on FᵀF's eigenvalues σᵢ² instead of the σᵢ themselves. With
     /// c = μ − λ ln J, μ' = μ − floor − margin and λ ≥ 0 (see
-    /// [`Self::closed_projection`] for the eigenvalues):
+    /// [`Self::closed_projection_in_place`] for the eigenvalues):
     /// - the rotation (c > 0) or shear (c < 0) modes μ ∓ c/(σᵢσⱼ) clear the
     ///   floor iff |c|/(σᵢσⱼ) ≤ μ' for every pair, i.e. σ_max ≤ μ' J/|c|;
     /// - the other pair modes are ≥ μ; the scaling block diag(μ + c/σᵢ²) +
@@ -216,14 +211,14 @@ impl NeoHookean {
     /// ψᵢ = μσᵢ + (λ ln J − μ)/σᵢ: shear μ + (μ − λ ln J)/(σᵢσⱼ), rotation
     /// μ + (λ ln J − μ)/(σᵢσⱼ), scaling ∂²ψ̂/∂σᵢ² = μ + (μ + λ − λ ln J)/σᵢ²,
     /// ∂²ψ̂/∂σᵢ∂σⱼ = λ/(σᵢσⱼ). For admissible F (finite ψ, J > 0) only.
-    fn closed_projection<const D: usize, const DD: usize>(
+    fn closed_projection_in_place<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-        a: &SMatrix<f64, DD, DD>,
+        hessian: &mut SMatrix<f64, DD, DD>,
         projection: Projection,
-    ) -> SMatrix<f64, DD, DD> {
+    ) {
         let Lame { mu, lambda, .. } = self.lame;
-        let mut hessian: SMatrix<f64, DD, DD> = project_isotropic(f, a, projection, true, |s| {
+        project_isotropic_in_place(f, hessian, projection, true, |s| {
             // A log of products, summed where the product leaves f64.
             let j = s[0] * s[1] * s[2];
             let ln_j = if j.is_normal() {
@@ -251,7 +246,6 @@ impl NeoHookean {
             }
         });
         overflow_to_inadmissible(0.0, &mut [hessian.as_mut_slice()], || finite_entries(f));
-        hessian
     }
 }
 
@@ -264,27 +258,27 @@ impl NeoHookean {
         overflow_to_infinity(psi, || finite_entries(f))
     }
 
-    /// ∂P/∂F from g = F⁻¹ and ln J (J > 0).
-    fn tangent_from_inverse<const D: usize, const DD: usize>(
+    /// ∂P/∂F from g = F⁻¹ and ln J (J > 0), written over `a`.
+    fn tangent_from_inverse_into<const D: usize, const DD: usize>(
         &self,
         g: &SMatrix<f64, D, D>,
         ln_j: f64,
-    ) -> SMatrix<f64, DD, DD> {
+        a: &mut SMatrix<f64, DD, DD>,
+    ) {
         let Lame { mu, lambda, .. } = self.lame;
         let c = mu - lambda * ln_j;
         let g_t = g.transpose();
-        let mut a = vec_outer::<D, DD>(&g_t, &g_t) * lambda;
         for l in 0..D {
             for k in 0..D {
                 let col = vec_index::<D>(k, l);
                 for j in 0..D {
                     for i in 0..D {
-                        a[(vec_index::<D>(i, j), col)] += c * g[(l, i)] * g[(j, k)];
+                        a[(vec_index::<D>(i, j), col)] =
+                            g_t[(i, j)] * g_t[(k, l)] * lambda + c * g[(l, i)] * g[(j, k)];
                     }
                 }
                 a[(col, col)] += mu;
             }
         }
-        a
     }
 }

@@ -91,27 +91,22 @@ impl EnergyDensity for StableNeoHookean {
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
+        // One evaluation, filled in place and returned from one place.
+        let mut e: DensityEvaluation<D, DD> = Evaluation::value_only(f64::INFINITY);
         match need {
-            Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => {
-                let (psi, p) = self.closed_psi_stress(f);
-                Evaluation::with_gradient(psi, p)
-            }
+            Need::Energy => e.value = self.psi(f),
+            Need::Gradient => (e.value, e.gradient) = self.closed_psi_stress(f),
             Need::Hessian(projection) => {
-                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                e.value = self.closed_psi_stress_tangent_into(f, &mut e.gradient, &mut e.hessian);
                 // Only admissible states are projected (ψ = +∞ or NaN: zero).
-                let hessian = if value.is_finite() {
-                    self.closed_projection(f, &a, projection)
+                if e.value.is_finite() {
+                    self.closed_projection_in_place(f, &mut e.hessian, projection);
                 } else {
-                    SMatrix::zeros()
-                };
-                Evaluation {
-                    value,
-                    gradient,
-                    hessian,
+                    e.hessian.fill(0.0);
                 }
             }
         }
+        e
     }
 }
 
@@ -138,18 +133,19 @@ impl StableNeoHookean {
 
     /// ψ and the closed-form P and tangent below, bundled; +∞ with zero
     /// derivatives where any of them leaves f64.
-    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
+    fn closed_psi_stress_tangent_into<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
-        let (mut p, mut a): (_, SMatrix<f64, DD, DD>) =
-            (self.stress_unguarded(f), self.tangent_unguarded(f));
-        let psi = overflow_to_inadmissible(
+        p: &mut SMatrix<f64, D, D>,
+        a: &mut SMatrix<f64, DD, DD>,
+    ) -> f64 {
+        *p = self.stress_unguarded(f);
+        *a = self.tangent_unguarded(f);
+        overflow_to_inadmissible(
             self.psi(f),
             &mut [p.as_mut_slice(), a.as_mut_slice()],
             || finite_entries(f),
-        );
-        (psi, p, a)
+        )
     }
 
     /// Analytic eigensystem on the rotation-variant SVD (σ₂ < 0 when
@@ -157,15 +153,15 @@ impl StableNeoHookean {
     /// c − λ'(J − α)σₖ, rotation c + λ'(J − α)σₖ (k the third index),
     /// scaling c δᵢⱼ + 2μ'σᵢσⱼ/(I₁+1)² + λ'JᵢJⱼ + (1 − δᵢⱼ) λ'(J − α)σₖ.
     /// For admissible F (finite ψ) only.
-    fn closed_projection<const D: usize, const DD: usize>(
+    fn closed_projection_in_place<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-        a: &SMatrix<f64, DD, DD>,
+        hessian: &mut SMatrix<f64, DD, DD>,
         projection: Projection,
-    ) -> SMatrix<f64, DD, DD> {
+    ) {
         let (mu, lambda) = self.parameters(D);
         let alpha = Self::alpha(D, mu, lambda);
-        let mut hessian: SMatrix<f64, DD, DD> = project_isotropic(f, a, projection, true, |s| {
+        project_isotropic_in_place(f, hessian, projection, true, |s| {
             let i1 = s.norm_squared();
             let j = s[0] * s[1] * s[2];
             let c = mu * (1.0 - 1.0 / (i1 + 1.0));
@@ -188,7 +184,6 @@ impl StableNeoHookean {
             }
         });
         overflow_to_inadmissible(0.0, &mut [hessian.as_mut_slice()], || finite_entries(f));
-        hessian
     }
 }
 

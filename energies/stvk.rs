@@ -72,24 +72,22 @@ impl EnergyDensity for StVK {
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
+        // One evaluation, filled in place and returned from one place.
+        let mut e: DensityEvaluation<D, DD> = Evaluation::value_only(f64::INFINITY);
         match need {
-            Need::Energy => Evaluation::value_only(self.psi(f)),
-            Need::Gradient => Evaluation::with_gradient(self.psi(f), self.closed_stress(f)),
+            Need::Energy => e.value = self.psi(f),
+            Need::Gradient => (e.value, e.gradient) = (self.psi(f), self.closed_stress(f)),
             Need::Hessian(projection) => {
-                let (value, gradient, a) = self.closed_psi_stress_tangent::<D, DD>(f);
+                e.value = self.closed_psi_stress_tangent_into(f, &mut e.gradient, &mut e.hessian);
                 // Only admissible states are projected (ψ = +∞ or NaN: zero).
-                let hessian = if value.is_finite() {
-                    self.closed_projection(f, &a, projection)
+                if e.value.is_finite() {
+                    self.closed_projection_in_place(f, &mut e.hessian, projection);
                 } else {
-                    SMatrix::zeros()
-                };
-                Evaluation {
-                    value,
-                    gradient,
-                    hessian,
+                    e.hessian.fill(0.0);
                 }
             }
         }
+        e
     }
 }
 
@@ -103,18 +101,20 @@ impl StVK {
 
     /// ψ and the closed-form P and tangent below, bundled; +∞ with zero
     /// derivatives where any of them leaves f64.
-    fn closed_psi_stress_tangent<const D: usize, const DD: usize>(
+    fn closed_psi_stress_tangent_into<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-    ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+        p: &mut SMatrix<f64, D, D>,
+        a: &mut SMatrix<f64, DD, DD>,
+    ) -> f64 {
         let s = self.second_piola(f);
-        let (mut p, mut a): (_, SMatrix<f64, DD, DD>) = (f * s, self.tangent_from_stress(f, &s));
-        let psi = overflow_to_inadmissible(
+        *p = f * s;
+        *a = self.tangent_from_stress(f, &s);
+        overflow_to_inadmissible(
             self.psi(f),
             &mut [p.as_mut_slice(), a.as_mut_slice()],
             || finite_entries(f),
-        );
-        (psi, p, a)
+        )
     }
 
     /// Analytic eigensystem with ψ̂ = μ/4 Σ(σᵢ² − 1)² + λ/8 (Σσ² − 3)²:
@@ -122,14 +122,14 @@ impl StVK {
     /// μ(σᵢ² − σᵢσⱼ + σⱼ² − 1) + λ/2 (I₁ − 3), scaling
     /// δᵢⱼ(μ(3σᵢ² − 1) + λ/2 (I₁ − 3)) + λσᵢσⱼ.
     /// For admissible F (finite ψ) only.
-    fn closed_projection<const D: usize, const DD: usize>(
+    fn closed_projection_in_place<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
-        a: &SMatrix<f64, DD, DD>,
+        hessian: &mut SMatrix<f64, DD, DD>,
         projection: Projection,
-    ) -> SMatrix<f64, DD, DD> {
+    ) {
         let Lame { mu, lambda, .. } = self.lame;
-        let mut hessian: SMatrix<f64, DD, DD> = project_isotropic(f, a, projection, false, |s| {
+        project_isotropic_in_place(f, hessian, projection, false, |s| {
             let t = 0.5 * lambda * (s.norm_squared() - 3.0);
             StretchHessian {
                 scaling: Matrix3::from_fn(|a, b| {
@@ -147,6 +147,5 @@ impl StVK {
             }
         });
         overflow_to_inadmissible(0.0, &mut [hessian.as_mut_slice()], || finite_entries(f));
-        hessian
     }
 }

@@ -166,7 +166,10 @@ pub mod prelude {
     pub use crate::isotropic::{Invariants, IsotropicDensity};
     pub use crate::lame::Lame;
     pub use crate::math::*;
-    pub use crate::projection::{Projection, StretchHessian, project_isotropic, project_symmetric};
+    pub use crate::projection::{
+        Projection, StretchHessian, project_isotropic, project_isotropic_in_place,
+        project_symmetric, project_symmetric_in_place,
+    };
     pub use crate::scalar::Real;
     pub use crate::stencil::{Stencil, StencilExt};
     pub use crate::stretch::StretchDensity;

@@ -25,7 +25,7 @@
 //! Terms whose ψ̂ derivative is zero are skipped, so a model that ignores
 //! I₂ does not pay for it. The projected tangent uses the analytic
 //! eigensystem of Smith, De Goes and Kim (2019) in 3D
-//! ([`project_isotropic_tangent`]), with the singular-value quotients in
+//! ([`project_isotropic_tangent`](crate::projection::project_isotropic_tangent)), with the singular-value quotients in
 //! closed form from the same three derivatives (one AD pass serves the
 //! tangent and its projection; no division by σᵢ − σⱼ):
 //! shear (ψ̂ᵢ − ψ̂ⱼ)/(σᵢ − σⱼ) = 2ψ̂₁ + 2ψ̂₂(σₖ² − σᵢσⱼ) − ψ̂_J σₖ and
@@ -65,7 +65,7 @@ use crate::math::{
     AssertDim, AssertSquare, cofactor, det, finite_entries, overflow_to_inadmissible,
     overflow_to_infinity,
 };
-use crate::projection::{Projection, StretchHessian, project_isotropic_tangent, project_symmetric};
+use crate::projection::{StretchHessian, project_isotropic_in_place};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -274,12 +274,12 @@ impl<M: IsotropicDensity> EnergyDensity for M {
         need: Need,
     ) -> DensityEvaluation<D, DD> {
         let inv = Invariants::of(f);
+        // One evaluation, filled in place and returned from one place.
+        let mut e = Evaluation::value_only(0.0);
         let Some(projection) = need.hessian() else {
             if need == Need::Energy {
-                return Evaluation::value_only(overflow_to_infinity(
-                    self.psi_invariants(&inv),
-                    || finite_entries(f),
-                ));
+                e.value = overflow_to_infinity(self.psi_invariants(&inv), || finite_entries(f));
+                return e;
             }
             let dim = inv.dim;
             let (psi, d) = num_dual::gradient(
@@ -293,70 +293,60 @@ impl<M: IsotropicDensity> EnergyDensity for M {
                 },
                 &Vector3::new(inv.i1, inv.i2, inv.j),
             );
-            let mut p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
-            let psi = overflow_to_inadmissible(psi, &mut [p.as_mut_slice()], || finite_entries(f));
-            return Evaluation::with_gradient(psi, p);
+            e.gradient = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
+            e.value = overflow_to_inadmissible(psi, &mut [e.gradient.as_mut_slice()], || {
+                finite_entries(f)
+            });
+            return e;
         };
         let derivatives = invariant_derivatives(self, &inv);
-        let (value, mut gradient, mut a) = chain_rule::<D, DD>(f, &inv, derivatives);
-        let value = overflow_to_inadmissible(
-            value,
-            &mut [gradient.as_mut_slice(), a.as_mut_slice()],
+        let psi = chain_rule_into(f, &inv, derivatives, &mut e.gradient, &mut e.hessian);
+        e.value = overflow_to_inadmissible(
+            psi,
+            &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
             || finite_entries(f),
         );
-        let mut hessian = if D != 3 || projection == Projection::None {
-            project_symmetric(&a, projection)
-        } else if !value.is_finite() {
-            SMatrix::zeros()
-        } else {
-            let f3 = Matrix3::from_column_slice(f.as_slice());
-            let a = project_isotropic_tangent(
-                &f3,
-                projection,
-                true,
-                |s| stretch_hessian(&derivatives, s),
-                || SMatrix::<f64, 9, 9>::from_column_slice(a.as_slice()),
-            );
-            SMatrix::from_column_slice(a.as_slice())
-        };
-        overflow_to_inadmissible(0.0, &mut [hessian.as_mut_slice()], || finite_entries(f));
-        Evaluation {
-            value,
-            gradient,
-            hessian,
+        if e.value.is_finite() {
+            project_isotropic_in_place(f, &mut e.hessian, projection, true, |s| {
+                stretch_hessian(&derivatives, s)
+            });
+            overflow_to_inadmissible(0.0, &mut [e.hessian.as_mut_slice()], || finite_entries(f));
         }
+        e
     }
 }
 
-/// ψ, P and ∂P/∂F from ψ̂'s derivatives (module documentation).
-fn chain_rule<const D: usize, const DD: usize>(
+/// ψ, with P and ∂P/∂F written over `p` and added to the zero `a`, from
+/// ψ̂'s derivatives (module documentation).
+fn chain_rule_into<const D: usize, const DD: usize>(
     f: &SMatrix<f64, D, D>,
     inv: &Invariants<f64>,
     (psi, d, dd): (f64, Vector3<f64>, Matrix3<f64>),
-) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+    p: &mut SMatrix<f64, D, D>,
+    a: &mut SMatrix<f64, DD, DD>,
+) -> f64 {
     let () = AssertSquare::<D, DD>::OK;
     let uses_i2 = d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0);
     let g = invariant_gradients(f, inv.i1, uses_i2);
-    let p = combine(&g, &d);
-    let mut a = SMatrix::<f64, DD, DD>::zeros();
+    *p = combine(&g, &d);
     // Σₐ ψ̂ₐ ∂²Iₐ/∂F²
     if d[0] != 0.0 {
         for r in 0..DD {
-            a[(r, r)] = 2.0 * d[0];
+            a[(r, r)] += 2.0 * d[0];
         }
     }
     if d[1] != 0.0 {
-        add_i2_hessian(&mut a, f, inv.i1, d[1]);
+        add_i2_hessian(a, f, inv.i1, d[1]);
     }
     if d[2] != 0.0 {
-        add_det_hessian(&mut a, f, d[2]);
+        add_det_hessian(a, f, d[2]);
     }
     // Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ) vec(∂I_b)ᵀ
     for x in 0..3 {
         for y in 0..=x {
             let s = dd[(x, y)];
             if s != 0.0 {
-                add_sym_outer(&mut a, &g[x], &g[y], if x == y { 0.5 * s } else { s });
+                add_sym_outer(a, &g[x], &g[y], if x == y { 0.5 * s } else { s });
             }
         }
     }
@@ -365,7 +355,7 @@ fn chain_rule<const D: usize, const DD: usize>(
             a[(r, c)] = a[(c, r)];
         }
     }
-    (psi, p, a)
+    psi
 }
 
 /// Σₐ dₐ gₐ, skipping zero coefficients.

@@ -499,7 +499,7 @@ pub fn project_isotropic_tangent(
     tangent: impl FnOnce() -> SMatrix<f64, 9, 9>,
 ) -> SMatrix<f64, 9, 9> {
     let mut a = tangent();
-    if !project_isotropic_in_place(f, a.as_mut_slice(), projection, signed, stretch) {
+    if !project_isotropic_slice(f, a.as_mut_slice(), projection, signed, stretch) {
         return project_symmetric(&a, projection);
     }
     a
@@ -509,7 +509,7 @@ pub fn project_isotropic_tangent(
 /// in place (no copy of the 648-byte block on the path that returns it
 /// unchanged). `false` (and `a` untouched) when the SVD fails.
 #[inline]
-fn project_isotropic_in_place(
+fn project_isotropic_slice(
     f: &Matrix3<f64>,
     a: &mut [f64],
     projection: Projection,
@@ -592,16 +592,28 @@ pub fn project_isotropic<const D: usize, const DD: usize>(
     signed: bool,
     stretch: impl Fn(&Vector3<f64>) -> StretchHessian,
 ) -> SMatrix<f64, DD, DD> {
-    if projection == Projection::None {
-        return *tangent;
-    }
-    if D != 3 {
-        return project_symmetric(tangent, projection);
-    }
-    let f3 = Matrix3::from_column_slice(f.as_slice());
     let mut a = *tangent;
-    if !project_isotropic_in_place(&f3, a.as_mut_slice(), projection, signed, stretch) {
-        return project_symmetric(tangent, projection);
-    }
+    project_isotropic_in_place(f, &mut a, projection, signed, stretch);
     a
+}
+
+/// [`project_isotropic`] in place: a tangent that clears the floor is not
+/// copied at all.
+pub fn project_isotropic_in_place<const D: usize, const DD: usize>(
+    f: &SMatrix<f64, D, D>,
+    tangent: &mut SMatrix<f64, DD, DD>,
+    projection: Projection,
+    signed: bool,
+    stretch: impl Fn(&Vector3<f64>) -> StretchHessian,
+) {
+    if projection == Projection::None {
+        return;
+    }
+    if D == 3 {
+        let f3 = Matrix3::from_column_slice(f.as_slice());
+        if project_isotropic_slice(&f3, tangent.as_mut_slice(), projection, signed, stretch) {
+            return;
+        }
+    }
+    project_symmetric_in_place(tangent, projection);
 }
