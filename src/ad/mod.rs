@@ -48,7 +48,7 @@
 use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need, StencilEvaluation};
 use crate::math::{AssertDim, AssertSquare};
-use crate::projection::project_symmetric_in_place;
+use crate::projection::{Projection, project_symmetric_in_place};
 use crate::stencil::{AssertCoords, Stencil};
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -73,6 +73,11 @@ use tape::{Pass, TapeDual};
 ///   [`project_symmetric`](crate::projection::project_symmetric) (its
 ///   Gershgorin and Cholesky tests return a definite tangent untouched, so
 ///   only an indefinite one pays for an eigen-decomposition).
+///
+/// Inlined (it only dispatches), so that a caller with a constant `need`
+/// keeps just its branch: [`first_piola`](crate::EnergyDensityExt::first_piola)
+/// (MPM's stress) then never writes the zero tangent it would discard.
+#[inline(always)]
 pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
@@ -81,28 +86,46 @@ pub fn evaluate<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
     match need {
         Need::Energy => Evaluation::value_only(m.psi(f)),
         Need::Gradient => {
-            // One forward pass over the DD entries of F (what MPM and the
-            // explicit integrators call); its P equals the tape's of a
-            // Hessian request to rounding.
-            let () = AssertSquare::<D, DD>::OK;
-            let x: [f64; DD] = std::array::from_fn(|k| f.as_slice()[k]);
-            let (psi, p) = forward_gradient(&x, |v| {
-                m.psi(&SMatrix::<GradDual<DD>, D, D>::from_fn(|i, j| v[i + D * j]))
-            });
-            Evaluation::with_gradient(psi, SMatrix::from_column_slice(&p))
+            let (psi, p) = psi_gradient::<M, D, DD>(m, f);
+            Evaluation::with_gradient(psi, p)
         }
-        Need::Hessian(projection) => {
-            // Filled in place: the 9 × 9 tangent is not copied on its way out.
-            let mut e = Evaluation {
-                value: 0.0,
-                gradient: SMatrix::zeros(),
-                hessian: SMatrix::zeros(),
-            };
-            e.value = psi_stress_tangent_into(m, f, &mut e.gradient, &mut e.hessian);
-            project_symmetric_in_place(&mut e.hessian, projection);
-            e
-        }
+        Need::Hessian(projection) => projected_evaluation(m, f, projection),
     }
+}
+
+/// ψ and P from one forward pass over the DD entries of F (what MPM and
+/// the explicit integrators call); P equals the tape's of a Hessian
+/// request to rounding. Not inlined: its caller inlines the dispatch, and
+/// this pass compiles best on its own (inlined into MPM's stress, it ran
+/// ≈ 10 % slower in `benches/mpm.rs`).
+#[inline(never)]
+fn psi_gradient<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+) -> (f64, SMatrix<f64, D, D>) {
+    let () = AssertSquare::<D, DD>::OK;
+    let x: [f64; DD] = std::array::from_fn(|k| f.as_slice()[k]);
+    let (psi, p) = forward_gradient(&x, |v| {
+        m.psi(&SMatrix::<GradDual<DD>, D, D>::from_fn(|i, j| v[i + D * j]))
+    });
+    (psi, SMatrix::from_column_slice(&p))
+}
+
+/// ψ, P and the projected tangent from one second-order pass, filled in
+/// place: the tangent is not copied on its way out.
+fn projected_evaluation<M: EnergyDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    projection: Projection,
+) -> DensityEvaluation<D, DD> {
+    let mut e = Evaluation {
+        value: 0.0,
+        gradient: SMatrix::zeros(),
+        hessian: SMatrix::zeros(),
+    };
+    e.value = psi_stress_tangent_into(m, f, &mut e.gradient, &mut e.hessian);
+    project_symmetric_in_place(&mut e.hessian, projection);
+    e
 }
 
 /// E and, as `need` says, ∂E/∂x and the projected ∂²E/∂x² of a stencil by

@@ -81,6 +81,7 @@ pub trait EnergyDensity: Send + Sync {
     /// (`DD` must be `D * D`): the one call elements make. The default is
     /// [`ad::evaluate`]: one AD pass, then the numeric projection with its
     /// PSD test. Parts not asked for are zero.
+    #[inline(always)]
     fn evaluate<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
