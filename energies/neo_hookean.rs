@@ -47,27 +47,20 @@ impl EnergyDensity for NeoHookean {
     }
 
     /// One call for what elements need, from the closed forms below
-    /// (sharing their intermediate results).
+    /// (sharing their intermediate results). Inlined: it only dispatches,
+    /// so a caller asking for P alone (MPM) never writes the tangent, and
+    /// the Hessian is filled in the caller's evaluation, not copied there.
+    #[inline(always)]
     fn evaluate<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
-        // One evaluation, filled in place and returned from one place (so
-        // that it is built in the caller's slot, not copied there).
         let mut e = Evaluation::value_only(f64::INFINITY);
         match need {
             Need::Energy => e.value = self.psi(f),
             Need::Gradient => (e.value, e.gradient) = self.closed_psi_stress(f),
-            Need::Hessian(projection) => {
-                if let Some(ln_j) = self.closed_psi_stress_tangent_into::<D, DD>(f, &mut e)
-                    && projection != Projection::None
-                    && e.value.is_finite()
-                    && !self.clears_floor(f, ln_j, e.hessian.as_slice(), projection.floor())
-                {
-                    self.closed_projection_in_place(f, &mut e.hessian, projection);
-                }
-            }
+            Need::Hessian(projection) => self.closed_hessian_into(f, projection, &mut e),
         }
         e
     }
@@ -124,6 +117,24 @@ impl NeoHookean {
             finite_entries(f)
         });
         (psi, p)
+    }
+
+    /// ψ, P and the tangent projected as `projection` says, written into
+    /// `e` (+∞ and zeros): the analytic projection only where
+    /// [`Self::clears_floor`] cannot show the tangent is above the floor.
+    fn closed_hessian_into<const D: usize, const DD: usize>(
+        &self,
+        f: &SMatrix<f64, D, D>,
+        projection: Projection,
+        e: &mut DensityEvaluation<D, DD>,
+    ) {
+        if let Some(ln_j) = self.closed_psi_stress_tangent_into::<D, DD>(f, e)
+            && projection != Projection::None
+            && e.value.is_finite()
+            && !self.clears_floor(f, ln_j, e.hessian.as_slice(), projection.floor())
+        {
+            self.closed_projection_in_place(f, &mut e.hessian, projection);
+        }
     }
 
     /// ψ, P and ∂P/∂F sharing one determinant, inverse and logarithm,

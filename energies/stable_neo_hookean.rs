@@ -85,13 +85,14 @@ impl EnergyDensity for StableNeoHookean {
     }
 
     /// One call for what elements need, from the closed forms below
-    /// (sharing their intermediate results).
+    /// (sharing their intermediate results). Inlined: it only dispatches,
+    /// so a caller asking for P alone (MPM) never writes the tangent.
+    #[inline(always)]
     fn evaluate<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
-        // One evaluation, filled in place and returned from one place.
         let mut e: DensityEvaluation<D, DD> = Evaluation::value_only(f64::INFINITY);
         match need {
             Need::Energy => e.value = self.psi(f),
