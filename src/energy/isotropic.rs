@@ -65,7 +65,7 @@ use crate::math::{
     AssertDim, AssertSquare, cofactor, det, finite_entries, overflow_to_inadmissible,
     overflow_to_infinity,
 };
-use crate::projection::{StretchHessian, project_isotropic_in_place};
+use crate::projection::{Projection, StretchHessian, project_isotropic_in_place};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -267,52 +267,72 @@ impl<M: IsotropicDensity> EnergyDensity for M {
     /// AD over (I₁, I₂, J) and the closed-form chain rule: first-order for
     /// `Gradient`; for `Hessian(p)` one second-order pass shared by the
     /// tangent and its analytic projection (3D; the numeric projection in
-    /// 2D).
+    /// 2D). Inlined: it only dispatches, so a caller asking for P alone
+    /// (MPM) never writes the tangent.
+    #[inline(always)]
     fn evaluate<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
         need: Need,
     ) -> DensityEvaluation<D, DD> {
-        let inv = Invariants::of(f);
-        // One evaluation, filled in place and returned from one place.
         let mut e = Evaluation::value_only(0.0);
-        let Some(projection) = need.hessian() else {
-            if need == Need::Energy {
-                e.value = overflow_to_infinity(self.psi_invariants(&inv), || finite_entries(f));
-                return e;
+        match need {
+            Need::Energy => {
+                let psi = self.psi_invariants(&Invariants::of(f));
+                e.value = overflow_to_infinity(psi, || finite_entries(f));
             }
-            let dim = inv.dim;
-            let (psi, d) = num_dual::gradient(
-                |x| {
-                    self.psi_invariants(&Invariants {
-                        i1: x[0],
-                        i2: x[1],
-                        j: x[2],
-                        dim,
-                    })
-                },
-                &Vector3::new(inv.i1, inv.i2, inv.j),
-            );
-            e.gradient = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
-            e.value = overflow_to_inadmissible(psi, &mut [e.gradient.as_mut_slice()], || {
-                finite_entries(f)
-            });
-            return e;
-        };
-        let derivatives = invariant_derivatives(self, &inv);
-        let psi = chain_rule_into(f, &inv, derivatives, &mut e.gradient, &mut e.hessian);
-        e.value = overflow_to_inadmissible(
-            psi,
-            &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
-            || finite_entries(f),
-        );
-        if e.value.is_finite() {
-            project_isotropic_in_place(f, &mut e.hessian, projection, true, |s| {
-                stretch_hessian(&derivatives, s)
-            });
-            overflow_to_inadmissible(0.0, &mut [e.hessian.as_mut_slice()], || finite_entries(f));
+            Need::Gradient => (e.value, e.gradient) = psi_stress(self, f),
+            Need::Hessian(projection) => hessian_into(self, f, projection, &mut e),
         }
         e
+    }
+}
+
+/// ψ and P by first-order AD over (I₁, I₂, J) and the chain rule.
+fn psi_stress<M: IsotropicDensity, const D: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+) -> (f64, SMatrix<f64, D, D>) {
+    let inv = Invariants::of(f);
+    let dim = inv.dim;
+    let (psi, d) = num_dual::gradient(
+        |x| {
+            m.psi_invariants(&Invariants {
+                i1: x[0],
+                i2: x[1],
+                j: x[2],
+                dim,
+            })
+        },
+        &Vector3::new(inv.i1, inv.i2, inv.j),
+    );
+    let mut p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);
+    let psi = overflow_to_inadmissible(psi, &mut [p.as_mut_slice()], || finite_entries(f));
+    (psi, p)
+}
+
+/// ψ, P and the tangent projected as `projection` says, written into the
+/// zero evaluation `e`: one second-order pass over (I₁, I₂, J), the chain
+/// rule, then the analytic projection from the same derivatives.
+fn hessian_into<M: IsotropicDensity, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    projection: Projection,
+    e: &mut DensityEvaluation<D, DD>,
+) {
+    let inv = Invariants::of(f);
+    let derivatives = invariant_derivatives(m, &inv);
+    let psi = chain_rule_into(f, &inv, derivatives, &mut e.gradient, &mut e.hessian);
+    e.value = overflow_to_inadmissible(
+        psi,
+        &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
+        || finite_entries(f),
+    );
+    if e.value.is_finite() {
+        project_isotropic_in_place(f, &mut e.hessian, projection, true, |s| {
+            stretch_hessian(&derivatives, s)
+        });
+        overflow_to_inadmissible(0.0, &mut [e.hessian.as_mut_slice()], || finite_entries(f));
     }
 }
 
