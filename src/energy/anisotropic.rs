@@ -179,6 +179,7 @@ macro_rules! fiber_kernels {
             $crate::anisotropic::psi(self, f)
         }
 
+        #[inline(always)]
         fn evaluate<const D: usize, const DD: usize>(
             &self,
             f: &$crate::stretch::KernelMatrix<f64, D, D>,
@@ -337,31 +338,37 @@ fn stress<const D: usize>(p: &Prepared<D>) -> SMatrix<f64, D, D> {
 /// returns definite tangents as is: fiber tangents often fail its
 /// Gershgorin test but pass its LDLᵀ one). Zero derivatives where ψ is not
 /// finite.
+#[inline(always)]
 pub fn evaluate<M: AnisotropicDensity + ?Sized, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
     need: Need,
 ) -> DensityEvaluation<D, DD> {
+    let mut e = Evaluation::value_only(0.0);
     match need {
-        Need::Energy => Evaluation::value_only(psi(m, f)),
-        Need::Gradient => prepare(m, f, false).map_or_else(
-            || Evaluation::value_only(psi(m, f)),
-            |p| {
-                let mut stress = stress(&p);
-                let psi = overflow_to_inadmissible(p.psi, &mut [stress.as_mut_slice()], || {
-                    finite_entries(f)
-                });
-                Evaluation::with_gradient(psi, stress)
-            },
-        ),
+        Need::Energy => e.value = psi(m, f),
+        Need::Gradient => (e.value, e.gradient) = psi_stress(m, f),
         Need::Hessian(projection) => {
-            let (value, gradient, mut hessian) = psi_stress_tangent::<M, D, DD>(m, f);
-            project_symmetric_in_place(&mut hessian, projection);
-            Evaluation {
-                value,
-                gradient,
-                hessian,
-            }
+            e.value = psi_stress_tangent_into(m, f, &mut e.gradient, &mut e.hessian);
+            project_symmetric_in_place(&mut e.hessian, projection);
+        }
+    }
+    e
+}
+
+/// ψ and P by first-order AD over the invariants (P = 0 where ψ is not
+/// finite).
+fn psi_stress<M: AnisotropicDensity + ?Sized, const D: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+) -> (f64, SMatrix<f64, D, D>) {
+    match prepare(m, f, false) {
+        None => (psi(m, f), SMatrix::zeros()),
+        Some(p) => {
+            let mut stress = stress(&p);
+            let psi =
+                overflow_to_inadmissible(p.psi, &mut [stress.as_mut_slice()], || finite_entries(f));
+            (psi, stress)
         }
     }
 }
@@ -373,36 +380,48 @@ pub fn psi_stress_tangent<M: AnisotropicDensity + ?Sized, const D: usize, const 
     m: &M,
     f: &SMatrix<f64, D, D>,
 ) -> (f64, SMatrix<f64, D, D>, SMatrix<f64, DD, DD>) {
+    let (mut p, mut t) = (SMatrix::zeros(), SMatrix::zeros());
+    let psi = psi_stress_tangent_into(m, f, &mut p, &mut t);
+    (psi, p, t)
+}
+
+/// [`psi_stress_tangent`] written into `p` and the zero `t`, where they are
+/// returned (the tangent is not copied on its way out).
+fn psi_stress_tangent_into<M: AnisotropicDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    p: &mut SMatrix<f64, D, D>,
+    t: &mut SMatrix<f64, DD, DD>,
+) -> f64 {
     let () = AssertSquare::<D, DD>::OK;
     let Some(pre) = prepare(m, f, true) else {
-        return (psi(m, f), SMatrix::zeros(), SMatrix::zeros());
+        return psi(m, f);
     };
     let Prepared { d, dd, g, dirs, .. } = &pre;
-    let mut t = SMatrix::<f64, DD, DD>::zeros();
     if d[0] != 0.0 {
         for r in 0..DD {
             t[(r, r)] = 2.0 * d[0];
         }
     }
     if d[1] != 0.0 {
-        add_i2_hessian(&mut t, f, pre.i1, d[1]);
+        add_i2_hessian(t, f, pre.i1, d[1]);
     }
     if d[2] != 0.0 {
-        add_det_hessian(&mut t, f, d[2]);
+        add_det_hessian(t, f, d[2]);
     }
     for (k, [a, fa, ca]) in [(3, &dirs[0]), (5, &dirs[1])] {
         if d[k] != 0.0 {
-            add_i4_hessian(&mut t, a, 2.0 * d[k]);
+            add_i4_hessian(t, a, 2.0 * d[k]);
         }
         if d[k + 1] != 0.0 {
-            add_i5_hessian(&mut t, f, a, fa, ca, d[k + 1]);
+            add_i5_hessian(t, f, a, fa, ca, d[k + 1]);
         }
     }
     for x in 0..7 {
         for y in 0..=x {
             let s = dd[(x, y)];
             if s != 0.0 {
-                add_sym_outer(&mut t, &g[x], &g[y], if x == y { 0.5 * s } else { s });
+                add_sym_outer(t, &g[x], &g[y], if x == y { 0.5 * s } else { s });
             }
         }
     }
@@ -414,11 +433,10 @@ pub fn psi_stress_tangent<M: AnisotropicDensity + ?Sized, const D: usize, const 
     // A stress or tangent beyond f64 at a finite ψ (near-singular F, where
     // ∂²J/∂F² and the F⁻¹ of the invariants overflow): +∞ and zero
     // derivatives, as every built-in.
-    let mut p = stress(&pre);
-    let psi = overflow_to_inadmissible(pre.psi, &mut [p.as_mut_slice(), t.as_mut_slice()], || {
+    *p = stress(&pre);
+    overflow_to_inadmissible(pre.psi, &mut [p.as_mut_slice(), t.as_mut_slice()], || {
         finite_entries(f)
-    });
-    (psi, p, t)
+    })
 }
 
 /// H += s δᵢₖ a_j a_l on the lower triangle (s = 2ψ̂₄ gives ψ̂₄ ∂²I₄).

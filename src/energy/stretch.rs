@@ -132,6 +132,7 @@ macro_rules! stretch_kernels {
             $crate::stretch::psi(self, f)
         }
 
+        #[inline(always)]
         fn evaluate<const D: usize, const DD: usize>(
             &self,
             f: &$crate::stretch::KernelMatrix<f64, D, D>,
@@ -320,39 +321,60 @@ fn stress<const D: usize>(svd: &SignedSvd<D>, g: &SVector<f64, D>) -> SMatrix<f6
 /// and the tangent from one second-order AD pass, each eigenvalue of its
 /// analytic eigensystem mapped by `p` (module documentation). Zero
 /// derivatives where ψ is not finite.
+#[inline(always)]
 pub fn evaluate<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
     need: Need,
 ) -> DensityEvaluation<D, DD> {
-    let () = AssertSquare::<D, DD>::OK;
-    let Some(projection) = need.hessian() else {
-        if need == Need::Energy {
-            return Evaluation::value_only(psi(m, f));
-        }
-        let Some(svd) = signed_svd(f) else {
-            return Evaluation::value_only(f64::NAN);
-        };
-        let (psi, g) = num_dual::gradient(|x| m.psi_stretches(&x), &svd.sigma);
-        if !psi.is_finite() {
-            return Evaluation::value_only(psi);
-        }
-        let mut p = stress(&svd, &g);
-        let psi = overflow_to_inadmissible(psi, &mut [p.as_mut_slice()], || finite_entries(f));
-        return Evaluation::with_gradient(psi, p);
-    };
+    let mut e = Evaluation::value_only(0.0);
+    match need {
+        Need::Energy => e.value = psi(m, f),
+        Need::Gradient => (e.value, e.gradient) = psi_stress(m, f),
+        Need::Hessian(projection) => hessian_into(m, f, projection, &mut e),
+    }
+    e
+}
+
+/// ψ and P by first-order AD over the stretches (NaN for a non-finite F,
+/// P = 0 where ψ is not finite).
+fn psi_stress<M: StretchDensity + ?Sized, const D: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+) -> (f64, SMatrix<f64, D, D>) {
     let Some(svd) = signed_svd(f) else {
-        return Evaluation::value_only(f64::NAN);
+        return (f64::NAN, SMatrix::zeros());
+    };
+    let (psi, g) = num_dual::gradient(|x| m.psi_stretches(&x), &svd.sigma);
+    if !psi.is_finite() {
+        return (psi, SMatrix::zeros());
+    }
+    let mut p = stress(&svd, &g);
+    let psi = overflow_to_inadmissible(psi, &mut [p.as_mut_slice()], || finite_entries(f));
+    (psi, p)
+}
+
+/// ψ, P and the tangent assembled from its eigenmodes, each eigenvalue
+/// mapped by `projection`, written into the zero evaluation `e` (NaN for a
+/// non-finite F, zero derivatives where ψ is not finite).
+fn hessian_into<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    projection: Projection,
+    e: &mut DensityEvaluation<D, DD>,
+) {
+    let () = AssertSquare::<D, DD>::OK;
+    let Some(svd) = signed_svd(f) else {
+        e.value = f64::NAN;
+        return;
     };
     let (value, g, h) = stretch_derivatives(m, &svd.sigma);
+    e.value = value;
     if !value.is_finite() {
-        return Evaluation::value_only(value);
+        return;
     }
-    let mut e: DensityEvaluation<D, DD> = Evaluation {
-        value,
-        gradient: stress(&svd, &g),
-        hessian: tangent_from_modes(&svd, &g, &h, projection),
-    };
+    e.gradient = stress(&svd, &g);
+    tangent_from_modes_into(&svd, &g, &h, projection, &mut e.hessian);
     // A stress or tangent beyond f64 at a finite ψ (σ⁻⁴ of symmetric
     // Dirichlet at σ = 10⁻¹⁰²): +∞ and zero derivatives, as every built-in.
     e.value = overflow_to_inadmissible(
@@ -360,7 +382,6 @@ pub fn evaluate<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
         &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
         || finite_entries(f),
     );
-    e
 }
 
 /// 3 × 3 (or 2 × 2) symmetric block with eigenvalues λ replaced by f(λ).
@@ -411,13 +432,14 @@ fn cholesky_above<const D: usize>(h: &SMatrix<f64, D, D>, floor: f64) -> bool {
 
 /// Σ over the eigenmodes of the tangent (module documentation), each
 /// eigenvalue mapped by `projection`: the scaling block ψ̂ᵢⱼ and the pair
-/// quotients, in the frame of the SVD.
-fn tangent_from_modes<const D: usize, const DD: usize>(
+/// quotients, in the frame of the SVD; written over `a`.
+fn tangent_from_modes_into<const D: usize, const DD: usize>(
     svd: &SignedSvd<D>,
     g: &SVector<f64, D>,
     h: &SMatrix<f64, D, D>,
     projection: Projection,
-) -> SMatrix<f64, DD, DD> {
+    a: &mut SMatrix<f64, DD, DD>,
+) {
     let (u, v, s) = (&svd.u, &svd.v, &svd.sigma);
     // Mode vectors m_k (columns of an orthogonal DD × DD matrix) and the
     // vectors w_k = Σ_l C_lk m_l for the block-diagonal coefficient matrix
@@ -458,7 +480,6 @@ fn tangent_from_modes<const D: usize, const DD: usize>(
             }
         }
     }
-    let mut a = SMatrix::<f64, DD, DD>::zeros();
     for c in 0..DD {
         for r in c..DD {
             let x = (0..DD).fold(0.0, |acc, k| acc + modes[k][r] * weighted[k][c]);
@@ -466,5 +487,4 @@ fn tangent_from_modes<const D: usize, const DD: usize>(
             a[(c, r)] = x;
         }
     }
-    a
 }
