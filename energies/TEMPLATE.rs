@@ -91,8 +91,12 @@ impl EnergyDensity for MyMaterial {
     // `a[(i + D * j, k + D * l)] = ∂P_ij/∂F_kl`, and the prelude has building
     // blocks: `vec_index`, `vec_outer` (vec A vec Bᵀ), `det_hessian`
     // (∂²J/∂F²), `tangent_from_directional` (assemble from δP(δF)),
-    // `polar_rotation_derivative`, and `project_symmetric` /
-    // `project_isotropic` for its projection.
+    // `polar_rotation_derivative`, and `project_symmetric_in_place` /
+    // `project_isotropic_in_place` for its projection. Keep this method a
+    // short dispatch and mark it `#[inline(always)]`: a caller that asks
+    // for P alone (MPM, the explicit integrators) then compiles only that
+    // branch and never writes the D² × D² tangent.
+    #[inline(always)]
     fn evaluate<const D: usize, const DD: usize>(
         &self,
         f: &SMatrix<f64, D, D>,
