@@ -139,18 +139,21 @@ fn invariant_derivatives<M: IsotropicDensity + ?Sized>(
     m: &M,
     inv: &Invariants<f64>,
 ) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    let dim = inv.dim;
     num_dual::hessian(
-        |x| {
-            m.psi_invariants(&Invariants {
-                i1: x[0],
-                i2: x[1],
-                j: x[2],
-                dim,
-            })
-        },
+        |x| psi_at(m, &x, inv.dim),
         &Vector3::new(inv.i1, inv.i2, inv.j),
     )
+}
+
+/// ψ̂ at the invariants x = (I₁, I₂, J) of a `dim`-dimensional F, for the
+/// AD passes over those three numbers.
+fn psi_at<M: IsotropicDensity + ?Sized, T: Real>(m: &M, x: &Vector3<T>, dim: usize) -> T {
+    m.psi_invariants(&Invariants {
+        i1: x[0],
+        i2: x[1],
+        j: x[2],
+        dim,
+    })
 }
 
 /// ∂I₁/∂F, ∂I₂/∂F and ∂J/∂F; ∂I₂/∂F = 2(I₁F − FFᵀF) only if `with_i2`
@@ -294,16 +297,8 @@ fn psi_stress<M: IsotropicDensity, const D: usize>(
     f: &SMatrix<f64, D, D>,
 ) -> (f64, SMatrix<f64, D, D>) {
     let inv = Invariants::of(f);
-    let dim = inv.dim;
     let (psi, d) = num_dual::gradient(
-        |x| {
-            m.psi_invariants(&Invariants {
-                i1: x[0],
-                i2: x[1],
-                j: x[2],
-                dim,
-            })
-        },
+        |x| psi_at(m, &x, inv.dim),
         &Vector3::new(inv.i1, inv.i2, inv.j),
     );
     let mut p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);

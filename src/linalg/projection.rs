@@ -499,9 +499,7 @@ pub fn project_isotropic_tangent(
     tangent: impl FnOnce() -> SMatrix<f64, 9, 9>,
 ) -> SMatrix<f64, 9, 9> {
     let mut a = tangent();
-    if !project_isotropic_slice(f, a.as_mut_slice(), projection, signed, stretch) {
-        return project_symmetric(&a, projection);
-    }
+    project_isotropic_in_place(f, &mut a, projection, signed, stretch);
     a
 }
 
