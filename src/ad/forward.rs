@@ -15,6 +15,7 @@
 
 use super::elementary::second_order_functions;
 use super::scalar_traits::scalar_traits;
+use nalgebra::SVector;
 use num_dual::{DualNum, DualStruct, Mappable};
 use num_traits::{FromPrimitive, Inv, Num, One, Signed, Zero};
 use std::cmp::Ordering;
@@ -75,6 +76,19 @@ impl<const N: usize> GradDual<N> {
             eps: std::array::from_fn(|k| da * a.eps[k] + db * b.eps[k]),
         }
     }
+}
+
+/// The value and gradient of `y(v)` at `x` by one forward pass of
+/// [`GradDual<N>`] (`v` the `N` variables): what `num_dual::gradient`
+/// returns, from the dense dual.
+#[inline(always)]
+pub(crate) fn gradient<const N: usize>(
+    y: impl FnOnce(&SVector<GradDual<N>, N>) -> GradDual<N>,
+    x: &SVector<f64, N>,
+) -> (f64, SVector<f64, N>) {
+    let v = SVector::<GradDual<N>, N>::from_fn(|k, _| GradDual::variable(x[k], k));
+    let y = y(&v);
+    (y.re, SVector::from_column_slice(&y.eps))
 }
 
 impl<const N: usize> Add for GradDual<N> {

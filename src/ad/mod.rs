@@ -55,9 +55,12 @@ use nalgebra::{SMatrix, SVector, Vector3};
 pub(crate) mod compound;
 mod elementary;
 mod forward;
+mod hess_dual;
 mod scalar_traits;
 mod tape;
 use forward::GradDual;
+pub(crate) use forward::gradient as forward_gradient_of;
+pub(crate) use hess_dual::hessian as forward_hessian;
 use tape::{Pass, TapeDual};
 
 /// ψ and, as `need` says, P and the projected tangent, by AD over the

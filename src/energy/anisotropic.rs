@@ -234,7 +234,8 @@ fn derivatives<M: AnisotropicDensity + ?Sized, const N: usize>(
     let mut d = SVector::<f64, 7>::zeros();
     let mut dd = SMatrix::<f64, 7, 7>::zeros();
     let psi = if hessian {
-        let (psi, g, h) = num_dual::hessian(|x| m.psi_fibers(&unpack(x.as_slice(), dim)), &x);
+        let (psi, g, h) =
+            crate::ad::forward_hessian(|x| m.psi_fibers(&unpack(x.as_slice(), dim)), &x);
         for i in 0..N {
             d[i] = g[i];
             for j in 0..N {
@@ -243,7 +244,8 @@ fn derivatives<M: AnisotropicDensity + ?Sized, const N: usize>(
         }
         psi
     } else {
-        let (psi, g) = num_dual::gradient(|x| m.psi_fibers(&unpack(x.as_slice(), dim)), &x);
+        let (psi, g) =
+            crate::ad::forward_gradient_of(|x| m.psi_fibers(&unpack(x.as_slice(), dim)), &x);
         for i in 0..N {
             d[i] = g[i];
         }

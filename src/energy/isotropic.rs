@@ -134,13 +134,14 @@ pub trait IsotropicDensity: Send + Sync {
 }
 
 /// ψ̂ and its first and second derivatives w.r.t. (I₁, I₂, J) at `inv`, by
-/// second-order AD (num-dual, 3 variables).
+/// second-order AD (one forward pass of a dense second-order dual over 3
+/// numbers).
 fn invariant_derivatives<M: IsotropicDensity + ?Sized>(
     m: &M,
     inv: &Invariants<f64>,
 ) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    num_dual::hessian(
-        |x| psi_at(m, &x, inv.dim),
+    crate::ad::forward_hessian(
+        |x| psi_at(m, x, inv.dim),
         &Vector3::new(inv.i1, inv.i2, inv.j),
     )
 }
@@ -297,8 +298,8 @@ fn psi_stress<M: IsotropicDensity, const D: usize>(
     f: &SMatrix<f64, D, D>,
 ) -> (f64, SMatrix<f64, D, D>) {
     let inv = Invariants::of(f);
-    let (psi, d) = num_dual::gradient(
-        |x| psi_at(m, &x, inv.dim),
+    let (psi, d) = crate::ad::forward_gradient_of(
+        |x| psi_at(m, x, inv.dim),
         &Vector3::new(inv.i1, inv.i2, inv.j),
     );
     let mut p = combine(&invariant_gradients(f, inv.i1, d[1] != 0.0), &d);

@@ -275,12 +275,12 @@ fn stretches_for_ad<T: Real, const D: usize>(
 }
 
 /// ψ̂ and its stretch gradient and Hessian at `sigma`, by second-order AD
-/// (num-dual, D variables).
+/// (one forward pass of a dense second-order dual over D numbers).
 fn stretch_derivatives<M: StretchDensity + ?Sized, const D: usize>(
     m: &M,
     sigma: &SVector<f64, D>,
 ) -> (f64, SVector<f64, D>, SMatrix<f64, D, D>) {
-    num_dual::hessian(|x| m.psi_stretches(&x), sigma)
+    crate::ad::forward_hessian(|x| m.psi_stretches(x), sigma)
 }
 
 /// Relative separation below which a pair quotient takes its limit.
@@ -345,7 +345,7 @@ fn psi_stress<M: StretchDensity + ?Sized, const D: usize>(
     let Some(svd) = signed_svd(f) else {
         return (f64::NAN, SMatrix::zeros());
     };
-    let (psi, g) = num_dual::gradient(|x| m.psi_stretches(&x), &svd.sigma);
+    let (psi, g) = crate::ad::forward_gradient_of(|x| m.psi_stretches(x), &svd.sigma);
     if !psi.is_finite() {
         return (psi, SMatrix::zeros());
     }
@@ -433,6 +433,14 @@ fn cholesky_above<const D: usize>(h: &SMatrix<f64, D, D>, floor: f64) -> bool {
 /// Σ over the eigenmodes of the tangent (module documentation), each
 /// eigenvalue mapped by `projection`: the scaling block ψ̂ᵢⱼ and the pair
 /// quotients, in the frame of the SVD; written over `a`.
+///
+/// In the basis X_(a,b) = vec(u_a v_bᵀ) of the frame the tangent is sparse:
+/// the (projected) scaling block couples the X_(i,i), and a pair (i, j)
+/// with shear and rotation eigenvalues λ₊, λ₋ couples X_(i,j) and X_(j,i)
+/// by ½(λ₊ + λ₋) on the diagonal and ½(λ₊ − λ₋) across (the modes
+/// (X_(i,j) ± X_(j,i))/√2 diagonalize that 2 × 2 block). So A = Σ_k X_k W_kᵀ
+/// with each W_k a combination of at most D basis vectors, one DD × DD
+/// product with contiguous columns.
 fn tangent_from_modes_into<const D: usize, const DD: usize>(
     svd: &SignedSvd<D>,
     g: &SVector<f64, D>,
@@ -441,50 +449,84 @@ fn tangent_from_modes_into<const D: usize, const DD: usize>(
     a: &mut SMatrix<f64, DD, DD>,
 ) {
     let (u, v, s) = (&svd.u, &svd.v, &svd.sigma);
-    // Mode vectors m_k (columns of an orthogonal DD × DD matrix) and the
-    // vectors w_k = Σ_l C_lk m_l for the block-diagonal coefficient matrix
-    // C; then A = Σ_k m_k w_kᵀ.
-    let mut modes = [[0.0; 9]; 9];
-    let mut weighted = [[0.0; 9]; 9];
-    let outer = |a: usize, b: usize| {
-        let mut out = [0.0; 9];
-        for c in 0..D {
-            for r in 0..D {
-                out[r + D * c] = u[(r, a)] * v[(c, b)];
+    // x[a + D b] = vec(u_a v_bᵀ).
+    let mut x = [[0.0; DD]; DD];
+    for b in 0..D {
+        for i in 0..D {
+            let xk = &mut x[i + D * b];
+            for c in 0..D {
+                for r in 0..D {
+                    xk[r + D * c] = u[(r, i)] * v[(c, b)];
+                }
             }
         }
-        out
-    };
-    for (i, mode) in modes.iter_mut().enumerate().take(D) {
-        *mode = outer(i, i);
     }
+    let mut w = [[0.0; DD]; DD];
     let hs = project_block(h, projection);
     for i in 0..D {
-        for k in 0..DD {
-            weighted[i][k] = (0..D).fold(0.0, |acc, j| acc + hs[(j, i)] * modes[j][k]);
+        for e in 0..DD {
+            w[i * (D + 1)][e] = (0..D).fold(0.0, |acc, j| acc + hs[(j, i)] * x[j * (D + 1)][e]);
         }
     }
-    let r2 = std::f64::consts::FRAC_1_SQRT_2;
-    let mut next = D;
     for i in 0..D {
         for j in i + 1..D {
             let (shear, rotation) = pair_quotients(s, g, h, i, j);
-            let (xij, xji) = (outer(i, j), outer(j, i));
-            for (sign, lambda) in [(1.0, shear), (-1.0, rotation)] {
-                let lambda = projection.apply(lambda);
-                for k in 0..DD {
-                    modes[next][k] = r2 * (xij[k] + sign * xji[k]);
-                    weighted[next][k] = lambda * modes[next][k];
-                }
-                next += 1;
+            let (plus, minus) = (projection.apply(shear), projection.apply(rotation));
+            let (diagonal, across) = (0.5 * (plus + minus), 0.5 * (plus - minus));
+            let (ij, ji) = (i + D * j, j + D * i);
+            for e in 0..DD {
+                w[ij][e] = diagonal * x[ij][e] + across * x[ji][e];
+                w[ji][e] = across * x[ij][e] + diagonal * x[ji][e];
             }
         }
     }
+    basis_product(&x, &w, a);
+}
+
+/// a = Σ_k x_k w_kᵀ, its lower triangle mirrored so that `a` is exactly
+/// symmetric. The AVX2 build of the same loop has the same operations in
+/// the same order (no fused multiply-add), so the same bits.
+#[inline(always)]
+fn basis_product<const DD: usize>(
+    x: &[[f64; DD]; DD],
+    w: &[[f64; DD]; DD],
+    a: &mut SMatrix<f64, DD, DD>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::linalg::has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { basis_product_avx2(x, w, a) };
+    }
+    basis_product_baseline(x, w, a);
+}
+
+#[inline(always)]
+fn basis_product_baseline<const DD: usize>(
+    x: &[[f64; DD]; DD],
+    w: &[[f64; DD]; DD],
+    a: &mut SMatrix<f64, DD, DD>,
+) {
     for c in 0..DD {
+        let mut column = [0.0; DD];
+        for k in 0..DD {
+            let wk = w[k][c];
+            for (out, &xk) in column.iter_mut().zip(&x[k]) {
+                *out += xk * wk;
+            }
+        }
         for r in c..DD {
-            let x = (0..DD).fold(0.0, |acc, k| acc + modes[k][r] * weighted[k][c]);
-            a[(r, c)] = x;
-            a[(c, r)] = x;
+            a[(r, c)] = column[r];
+            a[(c, r)] = column[r];
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn basis_product_avx2<const DD: usize>(
+    x: &[[f64; DD]; DD],
+    w: &[[f64; DD]; DD],
+    a: &mut SMatrix<f64, DD, DD>,
+) {
+    basis_product_baseline(x, w, a);
 }

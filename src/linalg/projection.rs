@@ -260,6 +260,13 @@ fn rebuild<const K: usize>(
 /// Eigen-decomposition of a symmetric matrix by cyclic Jacobi rotations:
 /// returns (Q, λ) with h = Q diag(λ) Qᵀ. Converges quadratically; stops when
 /// the off-diagonal mass is below 10⁻³⁰ of the total (or after 50 sweeps).
+///
+/// Each rotation updates the symmetric matrix in the stable form of
+/// Rutishauser (1966) (Golub & Van Loan, §8.5.2; the `τ = s/(1 + c)` update
+/// of Numerical Recipes' `jacobi`): the two pivots in closed form, the
+/// pivot pair set to zero, and only the other entries of rows p and r
+/// rotated, O(K) per rotation rather than the O(K) three times over of a
+/// full two-sided product.
 pub fn jacobi_eigen<const K: usize>(
     h: &SMatrix<f64, K, K>,
 ) -> (SMatrix<f64, K, K>, SVector<f64, K>) {
@@ -267,10 +274,12 @@ pub fn jacobi_eigen<const K: usize>(
     let mut q = SMatrix::<f64, K, K>::identity();
     let total = a.norm_squared();
     for _ in 0..50 {
-        let off: f64 = (0..K)
-            .flat_map(|j| (0..j).map(move |i| (i, j)))
-            .map(|(i, j)| a[(i, j)] * a[(i, j)])
-            .sum();
+        let mut off = 0.0;
+        for j in 1..K {
+            for i in 0..j {
+                off += a[(i, j)] * a[(i, j)];
+            }
+        }
         if off <= 1e-30 * total || off == 0.0 {
             break;
         }
@@ -280,26 +289,39 @@ pub fn jacobi_eigen<const K: usize>(
                 if apr == 0.0 {
                     continue;
                 }
-                // Rotation zeroing a[p, r] (Golub & Van Loan, Alg. 8.4.1).
-                let tau = (a[(r, r)] - a[(p, p)]) / (2.0 * apr);
-                let t = tau.signum() / (tau.abs() + (1.0 + tau * tau).sqrt());
-                let t = if tau == 0.0 { 1.0 } else { t };
+                // The rotation (c, s) that zeroes a[p, r], t = s/c the
+                // smaller root of t² + 2θt − 1 = 0 (for |θ| beyond 10¹⁵⁰,
+                // where θ² overflows, its limit 1/(2θ)).
+                let theta = (a[(r, r)] - a[(p, p)]) / (2.0 * apr);
+                let t = if theta.abs() > 1e150 {
+                    0.5 / theta
+                } else {
+                    let t = 1.0 / (theta.abs() + (1.0 + theta * theta).sqrt());
+                    if theta < 0.0 { -t } else { t }
+                };
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = t * c;
+                let tau = s / (1.0 + c);
+                a[(p, p)] -= t * apr;
+                a[(r, r)] += t * apr;
+                a[(p, r)] = 0.0;
+                a[(r, p)] = 0.0;
                 for k in 0..K {
-                    let (akp, akr) = (a[(k, p)], a[(k, r)]);
-                    a[(k, p)] = c * akp - s * akr;
-                    a[(k, r)] = s * akp + c * akr;
+                    if k == p || k == r {
+                        continue;
+                    }
+                    let (g, h) = (a[(k, p)], a[(k, r)]);
+                    let kp = g - s * (h + g * tau);
+                    let kr = h + s * (g - h * tau);
+                    a[(k, p)] = kp;
+                    a[(p, k)] = kp;
+                    a[(k, r)] = kr;
+                    a[(r, k)] = kr;
                 }
                 for k in 0..K {
-                    let (apk, ark) = (a[(p, k)], a[(r, k)]);
-                    a[(p, k)] = c * apk - s * ark;
-                    a[(r, k)] = s * apk + c * ark;
-                }
-                for k in 0..K {
-                    let (qkp, qkr) = (q[(k, p)], q[(k, r)]);
-                    q[(k, p)] = c * qkp - s * qkr;
-                    q[(k, r)] = s * qkp + c * qkr;
+                    let (g, h) = (q[(k, p)], q[(k, r)]);
+                    q[(k, p)] = g - s * (h + g * tau);
+                    q[(k, r)] = h + s * (g - h * tau);
                 }
             }
         }
@@ -360,8 +382,14 @@ pub fn svd3(f: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
         return None;
     }
     let (q, lambda) = jacobi_eigen(&f.tr_mul(f));
+    // Descending, ties in index order: a three-element bubble sort (what a
+    // stable sort does, without its general machinery).
     let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| lambda[b].total_cmp(&lambda[a]));
+    for (i, j) in [(0, 1), (1, 2), (0, 1)] {
+        if lambda[order[j]].total_cmp(&lambda[order[i]]).is_gt() {
+            order.swap(i, j);
+        }
+    }
     let mut v = Matrix3::from_columns(&[
         q.column(order[0]).into_owned(),
         q.column(order[1]).into_owned(),
