@@ -10,8 +10,9 @@
 //! compiler unrolls, with no tape and no `Option` around the derivatives
 //! (num-dual's `Dual2Vec`, which the families used before, checks for an
 //! absent derivative in every operation and copies its nalgebra parts
-//! through `memcpy`). The Hessian is symmetric to the bit: every update
-//! adds the same terms to (i, j) and (j, i).
+//! through `memcpy`). Only the upper triangle of the Hessian is computed,
+//! N(N + 1)/2 of its N² entries, and mirrored when it is read out, so the
+//! result is symmetric to the bit.
 
 use super::elementary::second_order_functions;
 use super::scalar_traits::scalar_traits;
@@ -30,13 +31,33 @@ use std::ops::{
 pub(crate) struct HessDual<const N: usize> {
     re: f64,
     grad: [f64; N],
+    /// The upper triangle (j ≥ i) of the symmetric Hessian; below it, 0.
     hess: [[f64; N]; N],
 }
 
-/// `[[f(i, j)]]`.
+/// The upper triangle `[[f(i, j)]]`, j ≥ i; the strict lower triangle is
+/// never computed nor read (it stays 0 and is mirrored on the way out).
+/// Plain loops: `std::array::from_fn` is not always inlined, and a call per
+/// operation costs more than the operation.
 #[inline(always)]
 fn square<const N: usize>(mut f: impl FnMut(usize, usize) -> f64) -> [[f64; N]; N] {
-    std::array::from_fn(|i| std::array::from_fn(|j| f(i, j)))
+    let mut out = [[0.0; N]; N];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate().skip(i) {
+            *x = f(i, j);
+        }
+    }
+    out
+}
+
+/// `[f(i)]`, like [`square`].
+#[inline(always)]
+fn line<const N: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; N] {
+    let mut out = [0.0; N];
+    for (i, x) in out.iter_mut().enumerate() {
+        *x = f(i);
+    }
+    out
 }
 
 impl<const N: usize> HessDual<N> {
@@ -65,7 +86,7 @@ impl<const N: usize> HessDual<N> {
         let (g, h) = (&self.grad, &self.hess);
         Self {
             re: f0,
-            grad: g.map(|x| f1 * x),
+            grad: line(|i| f1 * g[i]),
             hess: square(|i, j| f1 * h[i][j] + f2 * g[i] * g[j]),
         }
     }
@@ -75,8 +96,8 @@ impl<const N: usize> HessDual<N> {
     fn scaled(&self, re: f64, c: f64) -> Self {
         Self {
             re,
-            grad: self.grad.map(|x| c * x),
-            hess: self.hess.map(|row| row.map(|x| c * x)),
+            grad: line(|i| c * self.grad[i]),
+            hess: square(|i, j| c * self.hess[i][j]),
         }
     }
 }
@@ -94,7 +115,7 @@ pub(crate) fn hessian<const N: usize>(
     (
         y.re,
         SVector::from_column_slice(&y.grad),
-        SMatrix::from_fn(|i, j| y.hess[i][j]),
+        SMatrix::from_fn(|i, j| y.hess[i.min(j)][i.max(j)]),
     )
 }
 
@@ -104,7 +125,7 @@ impl<const N: usize> Add for HessDual<N> {
     fn add(self, b: Self) -> Self {
         Self {
             re: self.re + b.re,
-            grad: std::array::from_fn(|i| self.grad[i] + b.grad[i]),
+            grad: line(|i| self.grad[i] + b.grad[i]),
             hess: square(|i, j| self.hess[i][j] + b.hess[i][j]),
         }
     }
@@ -116,7 +137,7 @@ impl<const N: usize> Sub for HessDual<N> {
     fn sub(self, b: Self) -> Self {
         Self {
             re: self.re - b.re,
-            grad: std::array::from_fn(|i| self.grad[i] - b.grad[i]),
+            grad: line(|i| self.grad[i] - b.grad[i]),
             hess: square(|i, j| self.hess[i][j] - b.hess[i][j]),
         }
     }
@@ -145,7 +166,7 @@ impl<const N: usize> HessDual<N> {
         let (ga, gb) = (&a.grad, &b.grad);
         Self {
             re: a.re * b.re,
-            grad: std::array::from_fn(|i| a.re * gb[i] + b.re * ga[i]),
+            grad: line(|i| a.re * gb[i] + b.re * ga[i]),
             hess: square(|i, j| {
                 a.re * b.hess[i][j] + b.re * a.hess[i][j] + (ga[i] * gb[j] + gb[i] * ga[j])
             }),
@@ -159,7 +180,7 @@ impl<const N: usize> HessDual<N> {
         let r = b.re.recip();
         let q = a.re * r;
         let gb = &b.grad;
-        let gq: [f64; N] = std::array::from_fn(|i| (a.grad[i] - q * gb[i]) * r);
+        let gq: [f64; N] = line(|i| (a.grad[i] - q * gb[i]) * r);
         Self {
             re: q,
             grad: gq,
@@ -179,7 +200,7 @@ impl<const N: usize> Rem for HessDual<N> {
         let q = (self.re / b.re).trunc();
         Self {
             re: self.re % b.re,
-            grad: std::array::from_fn(|i| self.grad[i] - q * b.grad[i]),
+            grad: line(|i| self.grad[i] - q * b.grad[i]),
             hess: square(|i, j| self.hess[i][j] - q * b.hess[i][j]),
         }
     }
@@ -295,7 +316,7 @@ impl<const N: usize> DualNum for HessDual<N> {
         let (ga, gb) = (&self.grad, &other.grad);
         Self {
             re: a.atan2(b),
-            grad: std::array::from_fn(|i| da * ga[i] + db * gb[i]),
+            grad: line(|i| da * ga[i] + db * gb[i]),
             hess: square(|i, j| {
                 da * self.hess[i][j]
                     + db * other.hess[i][j]
