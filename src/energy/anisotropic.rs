@@ -388,8 +388,36 @@ pub fn psi_stress_tangent<M: AnisotropicDensity + ?Sized, const D: usize, const 
 }
 
 /// [`psi_stress_tangent`] written into `p` and the zero `t`, where they are
-/// returned (the tangent is not copied on its way out).
+/// returned (the tangent is not copied on its way out). Where the CPU has
+/// AVX2, all of it (ψ̂'s AD pass included) is compiled for AVX2: the same
+/// operations in the same order (no fused multiply-add), so the same bits.
 fn psi_stress_tangent_into<M: AnisotropicDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    p: &mut SMatrix<f64, D, D>,
+    t: &mut SMatrix<f64, DD, DD>,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if crate::linalg::has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { psi_stress_tangent_avx2(m, f, p, t) };
+    }
+    psi_stress_tangent_baseline(m, f, p, t)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn psi_stress_tangent_avx2<M: AnisotropicDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    p: &mut SMatrix<f64, D, D>,
+    t: &mut SMatrix<f64, DD, DD>,
+) -> f64 {
+    psi_stress_tangent_baseline(m, f, p, t)
+}
+
+#[inline(always)]
+fn psi_stress_tangent_baseline<M: AnisotropicDensity + ?Sized, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
     p: &mut SMatrix<f64, D, D>,
@@ -490,6 +518,41 @@ fn add_i5_hessian<const D: usize, const DD: usize>(
                 v += c[j] * a[l] + a[j] * c[l];
             }
             h[(row, col)] += 2.0 * s * v;
+        }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::energies::HolzapfelGasserOgden;
+    use crate::lame::Lame;
+
+    /// The AVX2 build of the tangent kernel has the baseline's bits, with
+    /// the fibers stretched (I₄ > 1) and compressed (I₄ < 1).
+    #[test]
+    fn the_avx2_kernel_has_the_baseline_bits() {
+        if !crate::linalg::has_avx2() {
+            return;
+        }
+        let lame = Lame::from_young_poisson(1e4, 0.4).unwrap();
+        let a = Vector3::new(1.0, 0.3, -0.2);
+        let m = HolzapfelGasserOgden::new(lame, 2e3, 5.0, 0.1, a).unwrap();
+        for f in [
+            nalgebra::Matrix3::new(1.3, 0.2, -0.05, 0.1, 0.95, 0.08, -0.03, 0.12, 1.05),
+            nalgebra::Matrix3::new(0.8, -0.1, 0.05, 0.02, 1.1, 0.1, 0.0, -0.05, 1.0),
+        ] {
+            let run = |avx2: bool| {
+                let mut e: DensityEvaluation<3, 9> = Evaluation::value_only(0.0);
+                e.value = if avx2 {
+                    // SAFETY: the CPU has AVX2 (checked above).
+                    unsafe { psi_stress_tangent_avx2(&m, &f, &mut e.gradient, &mut e.hessian) }
+                } else {
+                    psi_stress_tangent_baseline(&m, &f, &mut e.gradient, &mut e.hessian)
+                };
+                e
+            };
+            crate::evaluation::assert_same_bits(&run(false), &run(true));
         }
     }
 }

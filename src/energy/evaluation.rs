@@ -143,3 +143,20 @@ impl<const R: usize, const C: usize> Zeroed for SMatrix<f64, R, C> {
         Self::zeros()
     }
 }
+
+/// Panics unless `a` and `b` have the same bits in every number (the
+/// AVX2-vs-baseline tests of the material families).
+#[cfg(test)]
+pub(crate) fn assert_same_bits<const D: usize, const DD: usize>(
+    a: &DensityEvaluation<D, DD>,
+    b: &DensityEvaluation<D, DD>,
+) {
+    let bits = |e: &DensityEvaluation<D, DD>| -> Vec<u64> {
+        std::iter::once(e.value)
+            .chain(e.gradient.iter().copied())
+            .chain(e.hessian.iter().copied())
+            .map(f64::to_bits)
+            .collect()
+    };
+    assert_eq!(bits(a), bits(b), "{a:?}\nvs\n{b:?}");
+}

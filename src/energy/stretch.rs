@@ -357,7 +357,38 @@ fn psi_stress<M: StretchDensity + ?Sized, const D: usize>(
 /// ψ, P and the tangent assembled from its eigenmodes, each eigenvalue
 /// mapped by `projection`, written into the zero evaluation `e` (NaN for a
 /// non-finite F, zero derivatives where ψ is not finite).
+///
+/// Where the CPU has AVX2, all of it (the SVD and ψ̂'s AD pass included) is
+/// compiled for AVX2: the same operations in the same order (no fused
+/// multiply-add), so the same bits, with wider vectors for the tangent's
+/// 9 × 9 products.
 fn hessian_into<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    projection: Projection,
+    e: &mut DensityEvaluation<D, DD>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::linalg::has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { hessian_into_avx2(m, f, projection, e) };
+    }
+    hessian_into_baseline(m, f, projection, e);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn hessian_into_avx2<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
+    m: &M,
+    f: &SMatrix<f64, D, D>,
+    projection: Projection,
+    e: &mut DensityEvaluation<D, DD>,
+) {
+    hessian_into_baseline(m, f, projection, e);
+}
+
+#[inline(always)]
+fn hessian_into_baseline<M: StretchDensity + ?Sized, const D: usize, const DD: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
     projection: Projection,
@@ -441,6 +472,7 @@ fn cholesky_above<const D: usize>(h: &SMatrix<f64, D, D>, floor: f64) -> bool {
 /// (X_(i,j) ± X_(j,i))/√2 diagonalize that 2 × 2 block). So A = Σ_k X_k W_kᵀ
 /// with each W_k a combination of at most D basis vectors, one DD × DD
 /// product with contiguous columns.
+#[inline(always)]
 fn tangent_from_modes_into<const D: usize, const DD: usize>(
     svd: &SignedSvd<D>,
     g: &SVector<f64, D>,
@@ -484,24 +516,9 @@ fn tangent_from_modes_into<const D: usize, const DD: usize>(
 }
 
 /// a = Σ_k x_k w_kᵀ, its lower triangle mirrored so that `a` is exactly
-/// symmetric. The AVX2 build of the same loop has the same operations in
-/// the same order (no fused multiply-add), so the same bits.
+/// symmetric.
 #[inline(always)]
 fn basis_product<const DD: usize>(
-    x: &[[f64; DD]; DD],
-    w: &[[f64; DD]; DD],
-    a: &mut SMatrix<f64, DD, DD>,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::linalg::has_avx2() {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { basis_product_avx2(x, w, a) };
-    }
-    basis_product_baseline(x, w, a);
-}
-
-#[inline(always)]
-fn basis_product_baseline<const DD: usize>(
     x: &[[f64; DD]; DD],
     w: &[[f64; DD]; DD],
     a: &mut SMatrix<f64, DD, DD>,
@@ -521,12 +538,41 @@ fn basis_product_baseline<const DD: usize>(
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn basis_product_avx2<const DD: usize>(
-    x: &[[f64; DD]; DD],
-    w: &[[f64; DD]; DD],
-    a: &mut SMatrix<f64, DD, DD>,
-) {
-    basis_product_baseline(x, w, a);
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::energies::{Ogden, SymmetricDirichlet};
+
+    /// The AVX2 build of the Hessian kernel has the baseline's bits (ψ, P
+    /// and the projected tangent), at rest, with a repeated stretch and
+    /// inverted.
+    #[test]
+    fn the_avx2_kernel_has_the_baseline_bits() {
+        if !crate::linalg::has_avx2() {
+            return;
+        }
+        let ogden = Ogden::new(&[(2.0, 1.7), (-0.1, -2.0)], 5.0).unwrap();
+        let dirichlet = SymmetricDirichlet::new(1.0).unwrap();
+        for f in [
+            Matrix3::new(1.1, 0.2, -0.05, 0.1, 0.95, 0.08, -0.03, 0.12, 1.05),
+            Matrix3::new(0.6, -0.3, 0.2, 0.4, -1.5, 0.1, 0.0, -0.2, 0.8),
+            Matrix3::from_diagonal(&nalgebra::Vector3::new(1.2, 1.2, 0.9)),
+            Matrix3::identity(),
+        ] {
+            for projection in [Projection::None, Projection::Clamp(0.0), Projection::Abs] {
+                let mut base = Evaluation::value_only(0.0);
+                hessian_into_baseline::<_, 3, 9>(&ogden, &f, projection, &mut base);
+                let mut avx2 = Evaluation::value_only(0.0);
+                // SAFETY: the CPU has AVX2 (checked above).
+                unsafe { hessian_into_avx2::<_, 3, 9>(&ogden, &f, projection, &mut avx2) };
+                crate::evaluation::assert_same_bits(&base, &avx2);
+                let mut base = Evaluation::value_only(0.0);
+                hessian_into_baseline::<_, 3, 9>(&dirichlet, &f, projection, &mut base);
+                let mut avx2 = Evaluation::value_only(0.0);
+                // SAFETY: as above.
+                unsafe { hessian_into_avx2::<_, 3, 9>(&dirichlet, &f, projection, &mut avx2) };
+                crate::evaluation::assert_same_bits(&base, &avx2);
+            }
+        }
+    }
 }
