@@ -65,7 +65,7 @@
 //! ```
 
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
-use crate::isotropic::{Invariants, add_det_hessian, add_i2_hessian, add_sym_outer};
+use crate::isotropic::{Invariants, add_det_hessian, add_gram, add_i2_hessian};
 use crate::math::{
     AssertSquare, cofactor, finite_entries, overflow_to_inadmissible, overflow_to_infinity,
 };
@@ -447,14 +447,7 @@ fn psi_stress_tangent_baseline<M: AnisotropicDensity + ?Sized, const D: usize, c
             add_i5_hessian(t, f, a, fa, ca, d[k + 1]);
         }
     }
-    for x in 0..7 {
-        for y in 0..=x {
-            let s = dd[(x, y)];
-            if s != 0.0 {
-                add_sym_outer(t, &g[x], &g[y], if x == y { 0.5 * s } else { s });
-            }
-        }
-    }
+    add_gram(t, g, dd);
     for col in 0..DD {
         for r in 0..col {
             t[(r, col)] = t[(col, r)];
@@ -525,8 +518,34 @@ fn add_i5_hessian<const D: usize, const DD: usize>(
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::energies::HolzapfelGasserOgden;
-    use crate::lame::Lame;
+
+    /// A Holzapfel–Gasser–Ogden-type model with dispersion (I₁ and I₄
+    /// coupled) and an I₅ term (the layer rules keep `energies/` out of
+    /// this module's tests).
+    struct Model(Vector3<f64>);
+
+    impl AnisotropicDensity for Model {
+        fn fibers(&self) -> Fibers {
+            Fibers::one(self.0)
+        }
+
+        fn psi_fibers<T: Real>(&self, inv: &FiberInvariants<T>) -> T {
+            if inv.j <= 0.0 {
+                return T::from(f64::INFINITY);
+            }
+            let ln_j = inv.j.ln();
+            let e = (inv.i1 - 3.0) * 0.1 + (inv.i4 - 1.0) * 0.7;
+            let fiber = if e <= 0.0 {
+                T::zero()
+            } else {
+                ((e * e * 5.0).exp() - 1.0) * 200.0
+            };
+            (inv.i1 - 3.0) * 1.5e3 - ln_j * 3e3
+                + ln_j * ln_j * 2e4
+                + fiber
+                + (inv.i5 - 1.0) * (inv.i5 - 1.0) * 50.0
+        }
+    }
 
     /// The AVX2 build of the tangent kernel has the baseline's bits, with
     /// the fibers stretched (I₄ > 1) and compressed (I₄ < 1).
@@ -535,9 +554,7 @@ mod tests {
         if !crate::linalg::has_avx2() {
             return;
         }
-        let lame = Lame::from_young_poisson(1e4, 0.4).unwrap();
-        let a = Vector3::new(1.0, 0.3, -0.2);
-        let m = HolzapfelGasserOgden::new(lame, 2e3, 5.0, 0.1, a).unwrap();
+        let m = Model(Vector3::new(1.0, 0.3, -0.2).normalize());
         for f in [
             nalgebra::Matrix3::new(1.3, 0.2, -0.05, 0.1, 0.95, 0.08, -0.03, 0.12, 1.05),
             nalgebra::Matrix3::new(0.8, -0.1, 0.05, 0.02, 1.1, 0.1, 0.0, -0.05, 1.0),

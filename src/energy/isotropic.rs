@@ -207,19 +207,33 @@ pub(crate) fn add_det_hessian<const D: usize, const DD: usize>(
     }
 }
 
-/// H += s vec(U) vec(V)ᵀ + s vec(V) vec(U)ᵀ on the lower triangle (r ≥ c);
-/// with U = V, pass s/2.
-pub(crate) fn add_sym_outer<const D: usize, const DD: usize>(
+/// H += Σₐ Σ_b cₐ_b vec(Gₐ) vec(G_b)ᵀ on the lower triangle (r ≥ c), for
+/// the symmetric c: one rank-one update vec(Gₐ) vec(Σ_b cₐ_b G_b)ᵀ per
+/// nonzero row a of c (instead of two per nonzero pair). Inlined, so that
+/// it is compiled for the caller's target features.
+#[inline(always)]
+pub(crate) fn add_gram<const D: usize, const DD: usize, const N: usize>(
     h: &mut SMatrix<f64, DD, DD>,
-    u: &SMatrix<f64, D, D>,
-    v: &SMatrix<f64, D, D>,
-    s: f64,
+    g: &[SMatrix<f64, D, D>; N],
+    c: &SMatrix<f64, N, N>,
 ) {
-    let (u, v) = (u.as_slice(), v.as_slice());
-    for c in 0..DD {
-        let (uc, vc) = (s * u[c], s * v[c]);
-        for r in c..DD {
-            h[(r, c)] += u[r] * vc + v[r] * uc;
+    for (x, gx) in g.iter().enumerate() {
+        if c.row(x).iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        let mut w = SMatrix::<f64, D, D>::zeros();
+        for (y, gy) in g.iter().enumerate() {
+            let s = c[(x, y)];
+            if s != 0.0 {
+                w += gy * s;
+            }
+        }
+        let (u, w) = (gx.as_slice(), w.as_slice());
+        for col in 0..DD {
+            let wc = w[col];
+            for r in col..DD {
+                h[(r, col)] += u[r] * wc;
+            }
         }
     }
 }
@@ -386,15 +400,8 @@ fn chain_rule_into<const D: usize, const DD: usize>(
     if d[2] != 0.0 {
         add_det_hessian(a, f, d[2]);
     }
-    // Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ) vec(∂I_b)ᵀ
-    for x in 0..3 {
-        for y in 0..=x {
-            let s = dd[(x, y)];
-            if s != 0.0 {
-                add_sym_outer(a, &g[x], &g[y], if x == y { 0.5 * s } else { s });
-            }
-        }
-    }
+    // Σₐ Σ_b ψ̂ₐ_b vec(∂Iₐ) vec(∂I_b)ᵀ = Σₐ vec(∂Iₐ) vec(Σ_b ψ̂ₐ_b ∂I_b)ᵀ
+    add_gram(a, &g, &dd);
     for c in 0..DD {
         for r in 0..c {
             a[(r, c)] = a[(c, r)];
@@ -465,8 +472,21 @@ fn stretch_hessian(
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::energies::MooneyRivlin;
-    use crate::lame::Lame;
+
+    /// A compressible Mooney–Rivlin-type model: every invariant, curved in
+    /// each (the layer rules keep `energies/` out of this module's tests).
+    struct Model;
+
+    impl IsotropicDensity for Model {
+        fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+            if inv.j <= 0.0 {
+                return T::from(f64::INFINITY);
+            }
+            let ln_j = inv.j.ln();
+            let (x1, x2) = (inv.i1 - 3.0, inv.i2 - 3.0);
+            x1 * 3.0 + x1 * x1 * 0.4 + x2 * 1.5 + x1 * x2 * 0.2 - ln_j * 9.0 + ln_j * ln_j * 20.0
+        }
+    }
 
     /// The AVX2 build of the Hessian kernel has the baseline's bits (ψ, P
     /// and the projected tangent), inverted F included.
@@ -475,10 +495,11 @@ mod tests {
         if !crate::linalg::has_avx2() {
             return;
         }
-        let m = MooneyRivlin::from_lame(Lame::from_young_poisson(1e5, 0.4).unwrap(), 0.3).unwrap();
+        let m = Model;
         for f in [
             Matrix3::new(1.1, 0.2, -0.05, 0.1, 0.95, 0.08, -0.03, 0.12, 1.05),
             Matrix3::new(0.6, -0.3, 0.2, 0.4, 1.5, 0.1, 0.0, -0.2, 0.8),
+            Matrix3::from_diagonal(&Vector3::new(1.0, 1.1, -0.9)),
             Matrix3::identity(),
         ] {
             for projection in [Projection::None, Projection::Clamp(0.0), Projection::Abs] {

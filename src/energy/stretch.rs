@@ -541,7 +541,22 @@ fn basis_product<const DD: usize>(
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::energies::{Ogden, SymmetricDirichlet};
+
+    /// An Ogden-type model, |σ|^1.7 and |σ|^−2 terms with a polynomial
+    /// volume term, finite for inverted F (the layer rules keep `energies/`
+    /// out of this module's tests).
+    struct Model;
+
+    impl StretchDensity for Model {
+        fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
+            let j = s.iter().fold(T::one(), |p, &x| p * x);
+            let terms = s.iter().fold(T::zero(), |acc, &x| {
+                let ln = x.abs().ln();
+                acc + (ln * 1.7).exp() * 2.0 + (ln * -2.0).exp() * 0.05
+            });
+            terms + (j - 1.0) * ((j - 1.0) * 2.5 - 1.0)
+        }
+    }
 
     /// The AVX2 build of the Hessian kernel has the baseline's bits (ψ, P
     /// and the projected tangent), at rest, with a repeated stretch and
@@ -551,8 +566,6 @@ mod tests {
         if !crate::linalg::has_avx2() {
             return;
         }
-        let ogden = Ogden::new(&[(2.0, 1.7), (-0.1, -2.0)], 5.0).unwrap();
-        let dirichlet = SymmetricDirichlet::new(1.0).unwrap();
         for f in [
             Matrix3::new(1.1, 0.2, -0.05, 0.1, 0.95, 0.08, -0.03, 0.12, 1.05),
             Matrix3::new(0.6, -0.3, 0.2, 0.4, -1.5, 0.1, 0.0, -0.2, 0.8),
@@ -561,16 +574,10 @@ mod tests {
         ] {
             for projection in [Projection::None, Projection::Clamp(0.0), Projection::Abs] {
                 let mut base = Evaluation::value_only(0.0);
-                hessian_into_baseline::<_, 3, 9>(&ogden, &f, projection, &mut base);
+                hessian_into_baseline::<_, 3, 9>(&Model, &f, projection, &mut base);
                 let mut avx2 = Evaluation::value_only(0.0);
                 // SAFETY: the CPU has AVX2 (checked above).
-                unsafe { hessian_into_avx2::<_, 3, 9>(&ogden, &f, projection, &mut avx2) };
-                crate::evaluation::assert_same_bits(&base, &avx2);
-                let mut base = Evaluation::value_only(0.0);
-                hessian_into_baseline::<_, 3, 9>(&dirichlet, &f, projection, &mut base);
-                let mut avx2 = Evaluation::value_only(0.0);
-                // SAFETY: as above.
-                unsafe { hessian_into_avx2::<_, 3, 9>(&dirichlet, &f, projection, &mut avx2) };
+                unsafe { hessian_into_avx2::<_, 3, 9>(&Model, &f, projection, &mut avx2) };
                 crate::evaluation::assert_same_bits(&base, &avx2);
             }
         }
