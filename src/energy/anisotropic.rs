@@ -266,6 +266,7 @@ struct Prepared<const D: usize> {
     dirs: [[SVector<f64, D>; 3]; 2],
 }
 
+#[inline(always)]
 fn prepare<M: AnisotropicDensity + ?Sized, const D: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,

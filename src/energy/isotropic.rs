@@ -376,7 +376,9 @@ fn hessian_into_baseline<M: IsotropicDensity, const D: usize, const DD: usize>(
 }
 
 /// ψ, with P and ∂P/∂F written over `p` and added to the zero `a`, from
-/// ψ̂'s derivatives (module documentation).
+/// ψ̂'s derivatives (module documentation). Inlined, so that it is
+/// compiled for the caller's target features.
+#[inline(always)]
 fn chain_rule_into<const D: usize, const DD: usize>(
     f: &SMatrix<f64, D, D>,
     inv: &Invariants<f64>,

@@ -80,7 +80,7 @@ use crate::evaluation::{DensityEvaluation, Evaluation, Need};
 use crate::math::{
     AssertDim, AssertSquare, det, finite_entries, overflow_to_inadmissible, overflow_to_infinity,
 };
-use crate::projection::{Projection, jacobi_eigen, svd3};
+use crate::projection::{Projection, jacobi_eigen_inlined, svd3_inlined};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, SMatrix, SVector};
 
@@ -157,7 +157,9 @@ pub struct SignedSvd<const D: usize> {
 }
 
 /// The rotation-variant SVD of F (D = 2 in closed form, D = 3 by
-/// [`svd3`]); `None` for a non-finite F. F = 0 gives U = V = I, σ = 0.
+/// [`svd3`](crate::projection::svd3)); `None` for a non-finite F. F = 0 gives U = V = I, σ = 0.
+/// Inlined, so that the stretch kernels' AVX2 build covers it.
+#[inline(always)]
 pub fn signed_svd<const D: usize>(f: &SMatrix<f64, D, D>) -> Option<SignedSvd<D>> {
     let () = AssertDim::<D>::OK;
     if !f.iter().all(|x| x.is_finite()) {
@@ -192,7 +194,7 @@ pub fn signed_svd<const D: usize>(f: &SMatrix<f64, D, D>) -> Option<SignedSvd<D>
         });
     }
     let f3 = Matrix3::from_column_slice(f.as_slice());
-    let s = svd3(&f3, true)?;
+    let s = svd3_inlined(&f3, true)?;
     Some(SignedSvd {
         u: SMatrix::from_column_slice(s.u.as_slice()),
         sigma: SVector::from_column_slice(s.sigma.as_slice()),
@@ -423,7 +425,7 @@ fn project_block<const D: usize>(
     if projection == Projection::None || cholesky_above(h, projection.floor()) {
         return *h;
     }
-    let (q, l) = jacobi_eigen(h);
+    let (q, l) = jacobi_eigen_inlined(h);
     let mut out = SMatrix::<f64, D, D>::zeros();
     for k in 0..D {
         let fk = projection.apply(l[k]);

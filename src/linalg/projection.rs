@@ -270,6 +270,15 @@ fn rebuild<const K: usize>(
 pub fn jacobi_eigen<const K: usize>(
     h: &SMatrix<f64, K, K>,
 ) -> (SMatrix<f64, K, K>, SVector<f64, K>) {
+    jacobi_eigen_inlined(h)
+}
+
+/// [`jacobi_eigen`], inlined into its caller: the stretch kernels call it
+/// from code compiled for AVX2, which an outlined call would not be.
+#[inline(always)]
+pub(crate) fn jacobi_eigen_inlined<const K: usize>(
+    h: &SMatrix<f64, K, K>,
+) -> (SMatrix<f64, K, K>, SVector<f64, K>) {
     let mut a = (h + h.transpose()) * 0.5;
     let mut q = SMatrix::<f64, K, K>::identity();
     let total = a.norm_squared();
@@ -378,10 +387,16 @@ pub struct Svd3 {
 /// such as Stable Neo-Hookean need it). Returns `None` for non-finite F or
 /// F = 0.
 pub fn svd3(f: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
+    svd3_inlined(f, signed)
+}
+
+/// [`svd3`], inlined into its caller (as [`jacobi_eigen_inlined`]).
+#[inline(always)]
+pub(crate) fn svd3_inlined(f: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
     if !f.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let (q, lambda) = jacobi_eigen(&f.tr_mul(f));
+    let (q, lambda) = jacobi_eigen_inlined(&f.tr_mul(f));
     // Descending, ties in index order: a three-element bubble sort (what a
     // stable sort does, without its general machinery).
     let mut order = [0usize, 1, 2];
