@@ -100,6 +100,7 @@ impl HolzapfelGasserOgden {
     }
 
     /// k₁/(2k₂) (exp(k₂ ⟨E⟩²) − 1) for E = κ (I₁ − 3) + (1 − 3κ)(I_f − 1).
+    #[inline]
     fn fiber<T: Real>(&self, i1: T, i_f: T) -> T {
         let e = (i1 - 3.0) * self.kappa + (i_f - 1.0) * (1.0 - 3.0 * self.kappa);
         if e <= 0.0 {
@@ -114,6 +115,7 @@ impl AnisotropicDensity for HolzapfelGasserOgden {
         self.fibers
     }
 
+    #[inline]
     fn psi_fibers<T: Real>(&self, inv: &FiberInvariants<T>) -> T {
         if inv.j <= 0.0 {
             return T::from(f64::INFINITY);

@@ -92,6 +92,7 @@ impl Ogden {
 }
 
 impl StretchDensity for Ogden {
+    #[inline]
     fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
         let j = s.iter().fold(T::one(), |p, &x| p * x);
         // κ/2 (J − 1)² − μ̃ (J − 1) as one product, so that an overflowing J
@@ -113,6 +114,7 @@ impl StretchDensity for Ogden {
 /// the stretch derivatives go through; ln and exp keep every derivative
 /// finite down to |x| = 10⁻¹⁵⁰. Below that (a stretch no simulation means)
 /// the term is its limit at 0: 0 for α > 0, +∞ for α < 0.
+#[inline]
 fn abs_pow<T: Real>(x: T, alpha: f64) -> T {
     if x.re().abs() < 1e-150 {
         return T::from(if alpha > 0.0 { 0.0 } else { f64::INFINITY });

@@ -33,6 +33,7 @@ impl SymmetricDirichlet {
 }
 
 impl StretchDensity for SymmetricDirichlet {
+    #[inline]
     fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
         if s.iter().any(|x| x.re() == 0.0) {
             return T::from(f64::INFINITY);
