@@ -54,37 +54,8 @@ pub struct Liquid;
 impl Plasticity for Liquid {
     #[inline]
     fn project(&self, f_trial: &Matrix3<f64>, _state: &mut f64) -> Matrix3<f64> {
-        Matrix3::from_diagonal_element(cbrt(f_trial.determinant()))
+        Matrix3::from_diagonal_element(f_trial.determinant().cbrt())
     }
-}
-
-/// The real cube root x^{1/3}, faithfully rounded (within 1 ulp of the
-/// correctly rounded `f64::cbrt`, equal to it for ≈ 90 % of inputs), in
-/// about a third of its time: the exponent divided by 3 in the bits (an
-/// estimate within 4 %), two Halley steps t ← t (t³ + 2x)/(2t³ + x) (error
-/// cubed each: ≈ 10⁻¹³), then one Newton step written as a small correction,
-/// t − (t − x/t²)/3, so that its rounding error is that of the last
-/// addition. Only IEEE operations: the same bits on every platform. Zero,
-/// subnormal and non-finite inputs go to `f64::cbrt`.
-///
-/// Why not `f64::cbrt`: the Liquid projection takes one cube root per
-/// particle and substep, and the correctly rounded one was 12 % of the
-/// fluid scene's substep (BENCHMARKS.md, "MPM").
-#[inline]
-fn cbrt(x: f64) -> f64 {
-    // 2⁵² (2/3 · 1023 − 0.0331): bits(x)/3 plus this is the bit pattern of
-    // ≈ x^{1/3}; the 0.0331 centres the estimate's error.
-    const BIAS: u64 = 0x2a9f_7893_9b40_fa00;
-    let a = x.abs();
-    if !(f64::MIN_POSITIVE..f64::INFINITY).contains(&a) {
-        return x.cbrt();
-    }
-    let mut t = f64::from_bits(a.to_bits() / 3 + BIAS);
-    for _ in 0..2 {
-        let t3 = t * t * t;
-        t *= (t3 + 2.0 * a) / (2.0 * t3 + a);
-    }
-    (t - (t - a / (t * t)) / 3.0).copysign(x)
 }
 
 /// The snow model of Stomakhin, Schroeder, Chai, Teran and Selle, "A
@@ -156,50 +127,5 @@ impl Plasticity for Snow {
 
     fn hardening(&self, state: f64) -> f64 {
         (self.xi * (1.0 - state)).exp()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Within 1 ulp of the correctly rounded cube root over the whole
-    /// normal range (and around J = 1, where the fluid lives), exact on
-    /// cubes, odd, and `f64::cbrt` itself where the fast path does not go.
-    #[test]
-    fn the_cube_root_is_faithful() {
-        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
-        let mut exact = 0;
-        let n = 200_000;
-        for i in 0..n {
-            let x = if i % 2 == 0 {
-                0.5 + (next() >> 11) as f64 / (1u64 << 53) as f64
-            } else {
-                f64::from_bits(next() >> 2)
-            };
-            let (fast, reference) = (cbrt(x), x.cbrt());
-            assert!(
-                ulps(fast, reference) <= 1,
-                "{x:e}: {fast:e} vs {reference:e}"
-            );
-            assert_eq!(cbrt(-x).to_bits(), (-fast).to_bits());
-            exact += usize::from(fast == reference);
-        }
-        assert!(exact > n * 8 / 10, "{exact} of {n} correctly rounded");
-        for k in -300..300 {
-            let c = f64::from(k) * 0.25;
-            assert_eq!(cbrt(c * c * c), c, "cube of {c}");
-        }
-        for x in [0.0, -0.0, 1e-310, -1e-320, f64::INFINITY, f64::NEG_INFINITY] {
-            assert_eq!(cbrt(x).to_bits(), x.cbrt().to_bits());
-        }
-        assert!(cbrt(f64::NAN).is_nan());
     }
 }
