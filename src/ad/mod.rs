@@ -33,6 +33,14 @@
 //! of the dozen or more operations of their arithmetic: writing ψ with them is what makes a ψ(F)-only Neo-Hookean
 //! cost 2× the hand-coded kernel rather than 3×.
 //!
+//! The material families differentiate ψ̂ over their own few numbers
+//! instead: (I₁, I₂, J) for [`crate::IsotropicDensity`], the stretches for
+//! [`crate::StretchDensity`], the fiber invariants for
+//! [`crate::AnisotropicDensity`]. For 3 to 7 variables a dense
+//! second-order forward dual (`src/ad/hess_dual.rs`: value, gradient and
+//! the Hessian's upper triangle in fixed arrays, every operation inlined)
+//! costs less than recording a tape.
+//!
 //! # Cost
 //!
 //! The tape's values are 16 bytes and linear operations cost only

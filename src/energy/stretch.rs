@@ -157,8 +157,9 @@ pub struct SignedSvd<const D: usize> {
 }
 
 /// The rotation-variant SVD of F (D = 2 in closed form, D = 3 by
-/// [`svd3`](crate::projection::svd3)); `None` for a non-finite F. F = 0 gives U = V = I, σ = 0.
-/// Inlined, so that the stretch kernels' AVX2 build covers it.
+/// [`svd3`](crate::projection::svd3)); `None` for a non-finite F. F = 0
+/// gives U = V = I, σ = 0. Inlined, so that the stretch kernels' AVX2 build
+/// covers it.
 #[inline(always)]
 pub fn signed_svd<const D: usize>(f: &SMatrix<f64, D, D>) -> Option<SignedSvd<D>> {
     let () = AssertDim::<D>::OK;

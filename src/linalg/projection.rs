@@ -265,8 +265,8 @@ fn rebuild<const K: usize>(
 /// Rutishauser (1966) (Golub & Van Loan, §8.5.2; the `τ = s/(1 + c)` update
 /// of Numerical Recipes' `jacobi`): the two pivots in closed form, the
 /// pivot pair set to zero, and only the other entries of rows p and r
-/// rotated, O(K) per rotation rather than the O(K) three times over of a
-/// full two-sided product.
+/// rotated (and mirrored): one pass over K entries per rotation instead of
+/// the two passes of a two-sided product.
 pub fn jacobi_eigen<const K: usize>(
     h: &SMatrix<f64, K, K>,
 ) -> (SMatrix<f64, K, K>, SVector<f64, K>) {
