@@ -174,9 +174,11 @@ impl NeoHookean {
     /// Both are eigenvalue bounds of the symmetric 3 × 3 FᵀF, tested by
     /// Sylvester's criterion ([`eigenvalues_within3`]): no SVD, no trigonometry.
     /// The margin, 10⁻⁸ of a bound on the tangent's spectral radius (its
-    /// largest absolute row sum), is ten times the generic early-out test's,
-    /// so `true` here implies that test's `true`: the tangent it returns
-    /// unchanged is the one [`project_isotropic`] would have returned.
+    /// largest absolute row sum), keeps the block's condition number above
+    /// the floor below 10⁸, where the LDLᵀ test of [`project_isotropic`]
+    /// cannot fail in f64: `true` here implies that test's `true`, so the
+    /// tangent returned unchanged is the one [`project_isotropic`] would
+    /// have returned.
     /// `false` leaves the decision to that test.
     /// `ln_j` is ln J from the tangent's own evaluation (not recomputed).
     fn clears_floor<const D: usize>(

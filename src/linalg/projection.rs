@@ -115,7 +115,15 @@ pub const PSD_TOLERANCE: f64 = 1e-11;
 /// ≥ `floor`: definite blocks pass, and no block whose smallest eigenvalue
 /// is below the floor by more than ≈ 10⁻⁹ of its scale does.
 pub fn psd_above<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
-    let scale = (0..K).fold(floor.abs(), |m, i| m.max(h[(i, i)].abs()));
+    psd_above_inlined(h.data.0, floor)
+}
+
+/// [`psd_above`] on the columns `a` (a working copy, overwritten), inlined
+/// into its caller (as [`jacobi_eigen_inlined`]), so that a kernel compiled
+/// for AVX2 runs it with AVX2 vectors.
+#[inline(always)]
+pub(crate) fn psd_above_inlined<const K: usize>(mut a: [[f64; K]; K], floor: f64) -> bool {
+    let scale = (0..K).fold(floor.abs(), |m, i| m.max(a[i][i].abs()));
     if !scale.is_finite() {
         return false;
     }
@@ -124,7 +132,6 @@ pub fn psd_above<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
     // the triangle as a condition: the bounds are constants, so the
     // compiler unrolls the whole elimination for the small K of elements
     // (9: ≈ 100 instead of ≈ 140 ns per 9 × 9 block) and checks no index.
-    let mut a: [[f64; K]; K] = h.data.0;
     for (i, col) in a.iter_mut().enumerate() {
         col[i] -= floor;
     }
@@ -482,21 +489,6 @@ pub fn symmetric_eigenvalues3(a: &Matrix3<f64>) -> [f64; 3] {
     [e0, 3.0 * q - e0 - e2, e2]
 }
 
-/// Singular values of F in closed form (square roots of the eigenvalues of
-/// FᵀF), descending; with `signed`, the last one takes the sign of det F.
-fn singular_values3(f: &Matrix3<f64>, signed: bool) -> Vector3<f64> {
-    let l = symmetric_eigenvalues3(&f.tr_mul(f));
-    let mut s = Vector3::new(
-        l[0].max(0.0).sqrt(),
-        l[1].max(0.0).sqrt(),
-        l[2].max(0.0).sqrt(),
-    );
-    if signed && f.determinant() < 0.0 {
-        s[2] = -s[2];
-    }
-    s
-}
-
 /// `true` when every eigenvalue of the symmetric 3 × 3 `a` is ≥ `floor`:
 /// the Cholesky factorization of a − floor·I succeeds with positive pivots
 /// (a sufficient test that fails only at the boundary).
@@ -516,17 +508,21 @@ fn all_eigenvalues_above3(a: &Matrix3<f64>, floor: f64) -> bool {
     d2 > 0.0
 }
 
-/// Relative margin of the early-out test of [`project_isotropic_tangent`].
+/// Relative margin of the scaling block's test in step 2 of
+/// [`project_isotropic_tangent`].
 const EARLY_OUT_MARGIN: f64 = 1e-9;
 
 /// The 9 × 9 tangent of an isotropic energy projected analytically from its
 /// singular-value derivatives (see [`StretchHessian`]).
 ///
-/// 1. Cheap test: the singular values (closed-form eigenvalues of FᵀF) give
-///    the 6 pair eigenvalues, and a 3 × 3 Cholesky tests the scaling block.
-///    If every eigenvalue is ≥ the projection's floor (with a relative
-///    margin of 10⁻⁹), the tangent is already PSD and `tangent()` is
-///    returned as is: no SVD.
+/// 1. Exact test: the LDLᵀ factorization of A − floor·I ([`psd_above`]).
+///    If it shows every eigenvalue ≥ the projection's floor, the tangent is
+///    returned as is: no singular values at all. (The test used to compute
+///    the singular values in closed form, an `acos` and two `cos` of FᵀF's
+///    characteristic cubic, and the six pair eigenvalues from them; the
+///    9 × 9 elimination has no long-latency chain of that kind and took
+///    7–13 % off the invariant family's Newton-path call, BENCHMARKS.md,
+///    session 13.)
 /// 2. Otherwise: F = U Σ Vᵀ ([`svd3`]), and only the modes below the floor
 ///    are corrected, A + Σₖ (f(λₖ) − λₖ) vec(Qₖ) vec(Qₖ)ᵀ, Qₖ = U qₖ Vᵀ —
 ///    no 9 × 9 eigen-solve and no full rebuild.
@@ -549,7 +545,7 @@ pub fn project_isotropic_tangent(
 /// [`project_isotropic_tangent`] on the column-major 9 × 9 tangent `a`,
 /// in place (no copy of the 648-byte block on the path that returns it
 /// unchanged). `false` (and `a` untouched) when the SVD fails.
-#[inline]
+#[inline(always)]
 fn project_isotropic_slice(
     f: &Matrix3<f64>,
     a: &mut [f64],
@@ -562,19 +558,9 @@ fn project_isotropic_slice(
         return true;
     }
     let floor = projection.floor();
-    {
-        let h = stretch(&singular_values3(f, signed));
-        let pairs = h.shear.iter().chain(&h.rotation);
-        let scale = pairs
-            .clone()
-            .fold(h.scaling.abs().max(), |m, l| m.max(l.abs()));
-        let floor = floor + EARLY_OUT_MARGIN * scale;
-        if scale.is_finite()
-            && pairs.clone().all(|&l| l >= floor)
-            && all_eigenvalues_above3(&h.scaling, floor)
-        {
-            return true;
-        }
+    let columns = std::array::from_fn(|c| std::array::from_fn(|r| a[9 * c + r]));
+    if psd_above_inlined::<9>(columns, floor) {
+        return true;
     }
     let Some(svd) = svd3(f, signed) else {
         return false;
@@ -639,7 +625,9 @@ pub fn project_isotropic<const D: usize, const DD: usize>(
 }
 
 /// [`project_isotropic`] in place: a tangent that clears the floor is not
-/// copied at all.
+/// copied at all. Inlined, so that a material kernel compiled for AVX2
+/// (the invariant family's) runs the test with AVX2 vectors.
+#[inline(always)]
 pub fn project_isotropic_in_place<const D: usize, const DD: usize>(
     f: &SMatrix<f64, D, D>,
     tangent: &mut SMatrix<f64, DD, DD>,
