@@ -114,7 +114,22 @@ pub const PSD_TOLERANCE: f64 = 1e-11;
 /// round-off plus a few dozen τ (in norm) of one whose eigenvalues are all
 /// ≥ `floor`: definite blocks pass, and no block whose smallest eigenvalue
 /// is below the floor by more than ≈ 10⁻⁹ of its scale does.
+///
+/// Where the CPU has AVX2, the elimination runs in an AVX2 build of the same
+/// operations (no fused multiply-add): the same answer, with wider vectors
+/// for the column updates.
 pub fn psd_above<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if crate::linalg::has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { psd_above_avx2(h, floor) };
+    }
+    psd_above_inlined(h.data.0, floor)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn psd_above_avx2<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
     psd_above_inlined(h.data.0, floor)
 }
 
