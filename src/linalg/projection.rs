@@ -661,3 +661,62 @@ pub fn project_isotropic_in_place<const D: usize, const DD: usize>(
     }
     project_symmetric_in_place(tangent, projection);
 }
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// Q diag(λ) Qᵀ with Q orthogonal from a QR of pseudo-random entries and
+    /// λ spread over [1, 10³], its smallest entry replaced by `lowest`.
+    fn block<const K: usize>(seed: u64, lowest: f64) -> SMatrix<f64, K, K> {
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let q = nalgebra::DMatrix::<f64>::from_fn(K, K, |_, _| next())
+            .qr()
+            .q();
+        let q = SMatrix::<f64, K, K>::from_fn(|r, c| q[(r, c)]);
+        let mut lambda = SVector::<f64, K>::from_fn(|i, _| 10f64.powf(3.0 * i as f64 / K as f64));
+        lambda[0] = lowest;
+        q * SMatrix::from_diagonal(&lambda) * q.transpose()
+    }
+
+    /// The AVX2 build of the LDLᵀ test gives the baseline's answer, on
+    /// blocks whose smallest eigenvalue is ±10⁻⁸ (relative to the largest,
+    /// 10³) around the floor, and on clearly definite and indefinite ones.
+    #[test]
+    fn the_avx2_psd_test_answers_as_the_baseline() {
+        if !crate::linalg::has_avx2() {
+            return;
+        }
+        fn check<const K: usize>() {
+            for seed in 0..200 {
+                for (lowest, floor) in [
+                    (1e-5, 0.0),
+                    (-1e-5, 0.0),
+                    (0.5, 0.0),
+                    (-0.5, 0.0),
+                    (2.0, 1.0),
+                ] {
+                    let h = block::<K>(seed, lowest);
+                    // SAFETY: the CPU has AVX2 (checked above).
+                    let avx2 = unsafe { psd_above_avx2(&h, floor) };
+                    assert_eq!(
+                        avx2,
+                        psd_above_inlined(h.data.0, floor),
+                        "K = {K}, seed {seed}"
+                    );
+                    if (lowest - floor).abs() >= 1e-5 {
+                        assert_eq!(avx2, lowest >= floor, "K = {K}, seed {seed}, λ = {lowest}");
+                    }
+                }
+            }
+        }
+        check::<9>();
+        check::<12>();
+    }
+}
