@@ -295,6 +295,9 @@ pub fn jacobi_eigen<const K: usize>(
     jacobi_eigen_inlined(h)
 }
 
+/// |θ| from which a Jacobi rotation is computed as a small angle (2²⁷).
+const SMALL_ANGLE: f64 = 134_217_728.0;
+
 /// [`jacobi_eigen`], inlined into its caller: the stretch kernels call it
 /// from code compiled for AVX2, which an outlined call would not be.
 #[inline(always)]
@@ -321,18 +324,23 @@ pub(crate) fn jacobi_eigen_inlined<const K: usize>(
                     continue;
                 }
                 // The rotation (c, s) that zeroes a[p, r], t = s/c the
-                // smaller root of t² + 2θt − 1 = 0 (for |θ| beyond 10¹⁵⁰,
-                // where θ² overflows, its limit 1/(2θ)).
+                // smaller root of t² + 2θt − 1 = 0, s = t/√(1 + t²) and
+                // τ = s/(1 + c) = t/(1 + √(1 + t²)): two independent
+                // divisions rather than the chain c, then s = t c, then τ.
                 let theta = (a[(r, r)] - a[(p, p)]) / (2.0 * apr);
-                let t = if theta.abs() > 1e150 {
-                    0.5 / theta
+                let (t, s, tau) = if theta.abs() >= SMALL_ANGLE {
+                    // |θ| ≥ 2²⁷: 1 + θ² rounds to θ² and 1 + t² to 1, so
+                    // the formulas below give exactly t = 1/(2θ), s = t,
+                    // τ = t/2 (the last sweep's rotations, without their
+                    // two square roots; θ² cannot overflow).
+                    let t = 0.5 / theta;
+                    (t, t, 0.5 * t)
                 } else {
                     let t = 1.0 / (theta.abs() + (1.0 + theta * theta).sqrt());
-                    if theta < 0.0 { -t } else { t }
+                    let t = if theta < 0.0 { -t } else { t };
+                    let root = (1.0 + t * t).sqrt();
+                    (t, t / root, t / (1.0 + root))
                 };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = t * c;
-                let tau = s / (1.0 + c);
                 a[(p, p)] -= t * apr;
                 a[(r, r)] += t * apr;
                 a[(p, r)] = 0.0;
