@@ -298,6 +298,9 @@ pub fn jacobi_eigen<const K: usize>(
 /// |θ| from which a Jacobi rotation is computed as a small angle (2²⁷).
 const SMALL_ANGLE: f64 = 134_217_728.0;
 
+/// |θ| from which a Jacobi rotation is computed from a series (2¹⁰).
+const MODERATE_ANGLE: f64 = 1024.0;
+
 /// [`jacobi_eigen`], inlined into its caller: the stretch kernels call it
 /// from code compiled for AVX2, which an outlined call would not be.
 #[inline(always)]
@@ -323,21 +326,33 @@ pub(crate) fn jacobi_eigen_inlined<const K: usize>(
                 if apr == 0.0 {
                     continue;
                 }
-                // The rotation (c, s) that zeroes a[p, r], t = s/c the
-                // smaller root of t² + 2θt − 1 = 0, s = t/√(1 + t²) and
-                // τ = s/(1 + c) = t/(1 + √(1 + t²)): two independent
-                // divisions rather than the chain c, then s = t c, then τ.
-                let theta = (a[(r, r)] - a[(p, p)]) / (2.0 * apr);
-                let (t, s, tau) = if theta.abs() >= SMALL_ANGLE {
-                    // |θ| ≥ 2²⁷: 1 + θ² rounds to θ² and 1 + t² to 1, so
-                    // the formulas below give exactly t = 1/(2θ), s = t,
-                    // τ = t/2 (the last sweep's rotations, without their
-                    // two square roots; θ² cannot overflow).
-                    let t = 0.5 / theta;
+                // The rotation (c, s) that zeroes a[p, r]: t = s/c the
+                // smaller root of t² + 2θt − 1 = 0, θ = d/(2 a[p, r]),
+                // s = t/√(1 + t²), τ = s/(1 + c) = t/(1 + √(1 + t²)).
+                let d = a[(r, r)] - a[(p, p)];
+                let (t, s, tau) = if d.abs() >= 2.0 * SMALL_ANGLE * apr.abs() {
+                    // |θ| ≥ 2²⁷: t = 1/(2θ) = a[p, r]/d, s = t and τ = t/2
+                    // to rounding (1 + θ² rounds to θ², 1 + t² to 1): the
+                    // last sweep's rotations, one division and no root.
+                    let t = apr / d;
                     (t, t, 0.5 * t)
+                } else if d.abs() >= 2.0 * MODERATE_ANGLE * apr.abs() {
+                    // 2¹⁰ ≤ |θ| < 2²⁷: the series in x = (a[p, r]/d)² ≤ 2⁻²⁰,
+                    // t = (a[p, r]/d)(1 − x + 2x²), s = t(1 − t²/2 + 3t⁴/8),
+                    // τ = (t/2)(1 − t²/4 + t⁴/8), each to below an ulp
+                    // (the next terms are under 10⁻¹⁹): no square root.
+                    let t0 = apr / d;
+                    let x = t0 * t0;
+                    let t = t0 * (1.0 - x + 2.0 * x * x);
+                    let tt = t * t;
+                    let s = t * (1.0 - 0.5 * tt + 0.375 * tt * tt);
+                    let tau = 0.5 * t * (1.0 - 0.25 * tt + 0.125 * tt * tt);
+                    (t, s, tau)
                 } else {
+                    let theta = d / (2.0 * apr);
                     let t = 1.0 / (theta.abs() + (1.0 + theta * theta).sqrt());
                     let t = if theta < 0.0 { -t } else { t };
+                    // Two independent divisions, not the chain c, s = t c, τ.
                     let root = (1.0 + t * t).sqrt();
                     (t, t / root, t / (1.0 + root))
                 };

@@ -131,6 +131,37 @@ fn svd3_reconstructs_with_rotations_when_signed() {
     }
 }
 
+/// Nearly diagonal blocks take every branch of the Jacobi rotation (the
+/// closed form, the series for 2¹⁰ ≤ |θ| < 2²⁷, the small angle beyond):
+/// Q is orthogonal and Q Λ Qᵀ rebuilds the block to round-off, and the
+/// eigenvalues match nalgebra's to round-off, for off-diagonal entries from
+/// 10⁻¹ to 10⁻¹² of the diagonal's spread.
+#[test]
+fn jacobi_rotations_stay_orthogonal_and_exact_at_every_angle() {
+    let base = Matrix3::from_diagonal(&Vector3::new(3.0, 1.7, 0.4));
+    let pattern = Matrix3::new(0.0, 1.0, -0.7, 1.0, 0.0, 0.4, -0.7, 0.4, 0.0);
+    for eps in [1e-1, 1e-3, 1e-5, 1e-7, 1e-9, 1e-12] {
+        let h = base + pattern * eps;
+        let (q, l) = jacobi_eigen(&h);
+        let rebuilt = q * Matrix3::from_diagonal(&l) * q.transpose();
+        assert!((rebuilt - h).norm() < 4e-15 * h.norm(), "eps {eps}");
+        assert!(
+            (q.transpose() * q - Matrix3::identity()).norm() < 4e-15,
+            "eps {eps}"
+        );
+        let mut ours: Vec<f64> = l.iter().copied().collect();
+        let mut reference: Vec<f64> = h.symmetric_eigen().eigenvalues.iter().copied().collect();
+        ours.sort_by(f64::total_cmp);
+        reference.sort_by(f64::total_cmp);
+        for (a, b) in ours.iter().zip(&reference) {
+            assert!(
+                (a - b).abs() < 1e-14,
+                "eps {eps}: {ours:?} vs {reference:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn numeric_projection_of_odd_sizes_uses_jacobi_and_is_exact() {
     // K = 5: the Jacobi fallback.
