@@ -15,6 +15,10 @@
 //! - `materials/<model>`: ψ, ψ + P and ψ + P + ∂P/∂F at one fixed F,
 //!   hand-coded against `ergon::ad` (the per-density figures of earlier
 //!   sessions).
+//! - `newton-path/<model>`: the principal-stretch and fiber families on
+//!   the same call, with `Abs`.
+//! - `svd3/chained-x64`: 64 dependent calls of the 3 × 3 SVD (its latency,
+//!   which the stretch family's evaluation waits for).
 //!
 //! Adding a family (principal stretches, anisotropic invariants, …): append
 //! `newton_family(c, "name", material)` to [`newton`] below (the HOOK
@@ -352,5 +356,26 @@ fn newton_path(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, newton, materials, newton_path);
+/// The latency of the 3 × 3 SVD every stretch-family evaluation starts
+/// with: 64 calls per iteration, each one's input depending on the last
+/// one's output (an addition of σ₃ · 10⁻³⁰⁰, which leaves F's bits as
+/// they are), so that calls cannot overlap; time per iteration / 64 is
+/// one call's latency. Run: `cargo bench --bench elements -- svd3/`.
+fn svd3_latency(c: &mut Criterion) {
+    let f0 = deformation();
+    let mut g = modest_group(c, "svd3");
+    g.bench_function("chained-x64", |b| {
+        b.iter(|| {
+            let mut f = f0;
+            for _ in 0..64 {
+                let s = ergon::projection::svd3(black_box(&f), true).expect("finite");
+                f[(0, 0)] = f0[(0, 0)] + s.sigma[2] * 1e-300;
+            }
+            f
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, newton, materials, newton_path, svd3_latency);
 criterion_main!(benches);

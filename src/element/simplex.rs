@@ -82,20 +82,16 @@ impl<const D: usize, const N: usize> Simplex<D, N> {
         need: Need,
     ) -> Evaluation<SVector<f64, K>, SMatrix<f64, K, K>> {
         let e = material.evaluate::<D, DD>(f, need);
-        let value = e.value * self.measure;
-        match need {
-            Need::Energy => Evaluation::value_only(value),
-            Need::Gradient => Evaluation::with_gradient(value, self.gradient(&e.gradient)),
-            Need::Hessian(_) => {
-                let mut out = Evaluation {
-                    value,
-                    gradient: self.gradient(&e.gradient),
-                    hessian: SMatrix::zeros(),
-                };
-                self.hessian_into(&e.hessian, &mut out.hessian);
-                out
-            }
+        // One evaluation, filled in place and returned: built per arm, the
+        // K × K block was copied into the caller's on its way out.
+        let mut out = Evaluation::value_only(e.value * self.measure);
+        if need.gradient() {
+            out.gradient = self.gradient(&e.gradient);
         }
+        if need.hessian().is_some() {
+            self.hessian_into(&e.hessian, &mut out.hessian);
+        }
+        out
     }
 
     /// W, ∂W/∂x_a = V P g_a and ∂²W/∂x_a² = V Σⱼₗ Ã[(·,j),(·,l)] g_aj g_al
