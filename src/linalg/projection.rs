@@ -583,7 +583,7 @@ pub fn project_isotropic_tangent(
 /// [`project_isotropic_tangent`] on the column-major 9 × 9 tangent `a`,
 /// in place (no copy of the 648-byte block on the path that returns it
 /// unchanged). `false` (and `a` untouched) when the SVD fails.
-#[inline(always)]
+#[inline]
 fn project_isotropic_slice(
     f: &Matrix3<f64>,
     a: &mut [f64],
@@ -596,8 +596,7 @@ fn project_isotropic_slice(
         return true;
     }
     let floor = projection.floor();
-    let columns = std::array::from_fn(|c| std::array::from_fn(|r| a[9 * c + r]));
-    if psd_above_inlined::<9>(columns, floor) {
+    if psd_above(&SMatrix::<f64, 9, 9>::from_column_slice(a), floor) {
         return true;
     }
     let Some(svd) = svd3(f, signed) else {
@@ -663,9 +662,7 @@ pub fn project_isotropic<const D: usize, const DD: usize>(
 }
 
 /// [`project_isotropic`] in place: a tangent that clears the floor is not
-/// copied at all. Inlined, so that a material kernel compiled for AVX2
-/// (the invariant family's) runs the test with AVX2 vectors.
-#[inline(always)]
+/// copied at all.
 pub fn project_isotropic_in_place<const D: usize, const DD: usize>(
     f: &SMatrix<f64, D, D>,
     tangent: &mut SMatrix<f64, DD, DD>,
