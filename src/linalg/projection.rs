@@ -124,20 +124,19 @@ pub fn psd_above<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
         // SAFETY: the CPU has AVX2 (checked just above).
         return unsafe { psd_above_avx2(h, floor) };
     }
-    psd_above_inlined(h.data.0, floor)
+    psd_above_kernel(h.data.0, floor)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn psd_above_avx2<const K: usize>(h: &SMatrix<f64, K, K>, floor: f64) -> bool {
-    psd_above_inlined(h.data.0, floor)
+    psd_above_kernel(h.data.0, floor)
 }
 
-/// [`psd_above`] on the columns `a` (a working copy, overwritten), inlined
-/// into its caller (as [`jacobi_eigen_inlined`]), so that a kernel compiled
-/// for AVX2 runs it with AVX2 vectors.
+/// The body of [`psd_above`] on the columns `a` (a working copy,
+/// overwritten), compiled into each of its builds.
 #[inline(always)]
-pub(crate) fn psd_above_inlined<const K: usize>(mut a: [[f64; K]; K], floor: f64) -> bool {
+fn psd_above_kernel<const K: usize>(mut a: [[f64; K]; K], floor: f64) -> bool {
     let scale = (0..K).fold(floor.abs(), |m, i| m.max(a[i][i].abs()));
     if !scale.is_finite() {
         return false;
@@ -727,7 +726,7 @@ mod tests {
                     let avx2 = unsafe { psd_above_avx2(&h, floor) };
                     assert_eq!(
                         avx2,
-                        psd_above_inlined(h.data.0, floor),
+                        psd_above_kernel(h.data.0, floor),
                         "K = {K}, seed {seed}"
                     );
                     if (lowest - floor).abs() >= 1e-5 {
