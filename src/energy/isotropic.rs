@@ -31,6 +31,11 @@
 //! shear (ψ̂ᵢ − ψ̂ⱼ)/(σᵢ − σⱼ) = 2ψ̂₁ + 2ψ̂₂(σₖ² − σᵢσⱼ) − ψ̂_J σₖ and
 //! rotation (ψ̂ᵢ + ψ̂ⱼ)/(σᵢ + σⱼ) = 2ψ̂₁ + 2ψ̂₂(σₖ² + σᵢσⱼ) + ψ̂_J σₖ,
 //! {i, j, k} = {0, 1, 2}.
+//! For a model that ignores I₂ (Neo-Hookean, Yeoh, Gent, …) these give a
+//! test without singular values that passes a tangent above the
+//! projection's floor unchanged, from ψ̂'s derivatives and two eigenvalue
+//! bounds of C; only the tangents it cannot clear go on to the projection's
+//! 9 × 9 LDLᵀ test and, if indefinite, to the SVD.
 //!
 //! Reference: Bonet & Wood, *Nonlinear Continuum Mechanics for Finite
 //! Element Analysis* (2008), §6.4; Smith, De Goes, Kim, "Analytic
@@ -62,8 +67,8 @@
 use crate::density::EnergyDensity;
 use crate::evaluation::{DensityEvaluation, Evaluation, Need};
 use crate::math::{
-    AssertDim, AssertSquare, cofactor, det, finite_entries, overflow_to_inadmissible,
-    overflow_to_infinity,
+    AssertDim, AssertSquare, cofactor, det, eigenvalues_within3, finite_entries,
+    overflow_to_inadmissible, overflow_to_infinity,
 };
 use crate::projection::{Projection, StretchHessian, project_isotropic_in_place};
 use crate::scalar::Real;
@@ -368,6 +373,13 @@ fn hessian_into_baseline<M: IsotropicDensity, const D: usize, const DD: usize>(
         || finite_entries(f),
     );
     if e.value.is_finite() {
+        if D == 3 && projection != Projection::None {
+            let f3 = Matrix3::from_column_slice(f.as_slice());
+            let (_, d, dd) = &derivatives;
+            if without_i2_clears_floor(&f3, &inv, d, dd, e.hessian.as_slice(), projection.floor()) {
+                return;
+            }
+        }
         project_isotropic_in_place(f, &mut e.hessian, projection, true, |s| {
             stretch_hessian(&derivatives, s)
         });
@@ -421,6 +433,94 @@ fn combine<const D: usize>(g: &[SMatrix<f64, D, D>; 3], d: &SVector<f64, 3>) -> 
         }
     }
     p
+}
+
+/// `true` when every eigenvalue of the 3D tangent `a` of an isotropic
+/// ψ̂(I₁, J) (one that ignores I₂: ψ̂₂ and ψ̂₂ₓ all zero; `false` otherwise)
+/// is at least `floor` plus a relative margin, shown from ψ̂'s derivatives
+/// `d`, `dd` at `inv` and two eigenvalue bounds of C = FᵀF: no singular
+/// values and no 9 × 9 elimination.
+///
+/// In the singular-value basis the tangent's eigenvalues are (module
+/// documentation, [`stretch_hessian`]) the pair modes 2ψ̂₁ ∓ ψ̂_J σₖ and
+/// those of the scaling block
+///
+/// S = 2ψ̂₁ I + ψ̂_J [σₖ]ᵢ≠ⱼ + [u v] K [u v]ᵀ,  uᵢ = σᵢ, vᵢ = J/σᵢ,
+/// K = [[4ψ̂₁₁, 2ψ̂₁_J], [2ψ̂₁_J, ψ̂_JJ]].
+///
+/// With [σₖ]ᵢ≠ⱼ = vvᵀ/J − diag(J/σᵢ²) this is the sum of
+/// diag(2ψ̂₁ − ψ̂_J J/σᵢ²) and the rank-2 part [u v] K′ [u v]ᵀ,
+/// K′ = K + diag(0, ψ̂_J/J). The rank-2 part's smallest eigenvalue is
+/// min(0, λ_min(K′G)) with the Gram matrix G = [u v]ᵀ[u v] =
+/// [[I₁, 3J], [3J, I₂]], all invariants. So with a = 2ψ̂₁ − floor − margin
+/// and s = a + min(0, λ_min(K′G)) (Weyl's inequality), every eigenvalue
+/// clears the floor if a > 0, s > 0 and
+///
+/// - |ψ̂_J| σ_max ≤ a (the pairs), i.e. λ_max(C) ≤ (a/|ψ̂_J|)²;
+/// - where ψ̂_J J > 0, ψ̂_J J/σ_min² < s, i.e. λ_min(C) > ψ̂_J J/s,
+///
+/// both by Sylvester's criterion ([`eigenvalues_within3`]). For the
+/// Neo-Hookean (K′ = diag(0, λ/J²) ⪰ 0) these are exactly the conditions of
+/// the hand-coded kernel's test.
+///
+/// The margin, 10⁻⁸ of a bound on the tangent's spectral radius (its
+/// largest absolute column sum), keeps the block's condition number above
+/// the floor below 10⁸, where [`psd_above`](crate::projection::psd_above)
+/// cannot fail in f64: `true` here implies that test's `true`, so the
+/// tangent returned unchanged is the one the analytic projection would
+/// have returned. `false` leaves the decision to it.
+fn without_i2_clears_floor(
+    f: &Matrix3<f64>,
+    inv: &Invariants<f64>,
+    d: &Vector3<f64>,
+    dd: &Matrix3<f64>,
+    a: &[f64],
+    floor: f64,
+) -> bool {
+    let j = inv.j;
+    if d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0) || !j.is_normal() {
+        return false;
+    }
+    let radius = a
+        .chunks_exact(9)
+        .map(|column| column.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let lowest = 2.0 * d[0] - floor - 1e-8 * radius;
+    if !(lowest > 0.0 && radius.is_finite()) {
+        return false;
+    }
+    let (k11, k12, k22) = (4.0 * dd[(0, 0)], 2.0 * dd[(0, 2)], dd[(2, 2)] + d[2] / j);
+    let rank2 = if k11 >= 0.0 && k22 >= 0.0 && k11 * k22 >= k12 * k12 {
+        0.0
+    } else {
+        // λ_min(K′G) = (t − √(t² − 4δ))/2, t = tr(K′G), δ = det K′ det G
+        // (det G ≥ 0: Cauchy–Schwarz), in the form without cancellation.
+        let t = k11 * inv.i1 + 6.0 * k12 * j + k22 * inv.i2;
+        let delta = (k11 * k22 - k12 * k12) * (inv.i1 * inv.i2 - 9.0 * j * j);
+        let root = (t * t - 4.0 * delta).max(0.0).sqrt();
+        let low = if t >= 0.0 {
+            2.0 * delta / (t + root)
+        } else {
+            0.5 * (t - root)
+        };
+        low.min(0.0)
+    };
+    let scaling = lowest + rank2;
+    if scaling.is_nan() || scaling <= 0.0 {
+        return false;
+    }
+    let hi = if d[2] == 0.0 {
+        f64::INFINITY
+    } else {
+        let s = lowest / d[2].abs();
+        s * s
+    };
+    let lo = if d[2] * j > 0.0 {
+        d[2] * j / scaling
+    } else {
+        f64::NEG_INFINITY
+    };
+    eigenvalues_within3(&(f.transpose() * f), lo, hi)
 }
 
 /// ∂²ψ̂/∂σᵢ∂σⱼ and the pair quotients of [`StretchHessian`] from ψ̂'s
@@ -488,6 +588,139 @@ mod tests {
             let (x1, x2) = (inv.i1 - 3.0, inv.i2 - 3.0);
             x1 * 3.0 + x1 * x1 * 0.4 + x2 * 1.5 + x1 * x2 * 0.2 - ln_j * 9.0 + ln_j * ln_j * 20.0
         }
+    }
+
+    /// Isochoric Yeoh-type: ψ̂ of Ī₁ = J^(−2/3) I₁ and J (a ψ̂₁_J cross
+    /// term, an indefinite K′ of [`without_i2_clears_floor`] at many F).
+    struct Isochoric;
+
+    impl IsotropicDensity for Isochoric {
+        fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+            if inv.j <= 0.0 {
+                return T::from(f64::INFINITY);
+            }
+            let x = inv.i1 * inv.j.powf(-2.0 / 3.0) - 3.0;
+            let dj = inv.j - 1.0;
+            x * 5.0 + x * x * 1.0 + x * x * x * 0.1 + dj * dj * 40.0
+        }
+    }
+
+    /// Neo-Hookean in I₁ and ln J (K′ ⪰ 0), and a compressible model
+    /// defined for inverted F (J < 0: ψ̂_J J of either sign).
+    struct Plain {
+        inverted: bool,
+    }
+
+    impl IsotropicDensity for Plain {
+        fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+            if self.inverted {
+                let dj = inv.j - 1.0;
+                return (inv.i1 - 3.0) * 2.0
+                    + (inv.i1 - 3.0) * (inv.i1 - 3.0) * 0.3
+                    + dj * dj * 6.0;
+            }
+            if inv.j <= 0.0 {
+                return T::from(f64::INFINITY);
+            }
+            let ln_j = inv.j.ln();
+            (inv.i1 - 3.0) * 0.5 - ln_j + ln_j * ln_j * 2.0
+        }
+    }
+
+    /// ψ̂ = 2(I₁ − 3) + 10 (J − 1)² + (I₁ − 3)(J − 1): K′ indefinite
+    /// everywhere (ψ̂₁₁ = 0, ψ̂₁_J ≠ 0), defined for inverted F.
+    struct Coupled;
+
+    impl IsotropicDensity for Coupled {
+        fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+            let (x, dj) = (inv.i1 - 3.0, inv.j - 1.0);
+            x * 2.0 + dj * dj * 10.0 + x * dj
+        }
+    }
+
+    /// Pseudo-random F = I + `scale` · noise, and F with one reflected row.
+    fn deformations(seed: u64, count: usize, scale: f64) -> Vec<Matrix3<f64>> {
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        (0..count)
+            .map(|_| Matrix3::identity() + Matrix3::from_fn(|_, _| scale * next()))
+            .collect()
+    }
+
+    /// Every tangent [`without_i2_clears_floor`] passes has its smallest
+    /// eigenvalue above the floor, and the route through it returns the
+    /// bits of the analytic projection of the same tangent; it passes most
+    /// of the tangents that are above the floor (≥ 85 %: it is not
+    /// vacuous), and none of a model that uses I₂. (Near rest the
+    /// Neo-Hookean's rotation modes are ≈ 0, on either side of the floor 0.)
+    #[test]
+    fn the_sigma_free_test_passes_only_tangents_above_the_floor() {
+        fn check<M: IsotropicDensity>(m: &M, allow_inverted: bool) -> (usize, usize) {
+            let (mut passed, mut above) = (0, 0);
+            for (seed, scale) in [(1, 0.1), (2, 0.4), (3, 0.8), (4, 1.6)] {
+                for f in deformations(seed, 400, scale) {
+                    if f.determinant() <= 0.0 && !allow_inverted {
+                        continue;
+                    }
+                    let mut raw = Evaluation::value_only(0.0);
+                    hessian_into_baseline::<_, 3, 9>(m, &f, Projection::None, &mut raw);
+                    if !raw.value.is_finite() {
+                        continue;
+                    }
+                    let inv = Invariants::of(&f);
+                    let (_, d, dd) = invariant_derivatives(m, &inv);
+                    let lowest = raw.hessian.symmetric_eigen().eigenvalues.min();
+                    for projection in [
+                        Projection::Clamp(0.0),
+                        Projection::Abs,
+                        Projection::Clamp(3.0),
+                    ] {
+                        let floor = projection.floor();
+                        let pass = without_i2_clears_floor(
+                            &f,
+                            &inv,
+                            &d,
+                            &dd,
+                            raw.hessian.as_slice(),
+                            floor,
+                        );
+                        above += usize::from(lowest >= floor);
+                        if pass {
+                            passed += 1;
+                            assert!(lowest >= floor, "F = {f}, λ_min {lowest} < floor {floor}");
+                        }
+                        let mut fused = Evaluation::value_only(0.0);
+                        hessian_into_baseline::<_, 3, 9>(m, &f, projection, &mut fused);
+                        let analytic = crate::projection::project_isotropic(
+                            &f,
+                            &raw.hessian,
+                            projection,
+                            true,
+                            |s| stretch_hessian(&(0.0, d, dd), s),
+                        );
+                        assert_eq!(fused.hessian, analytic, "F = {f}, {projection:?}");
+                    }
+                }
+            }
+            (passed, above)
+        }
+        let nh = Plain { inverted: false };
+        // Of the tangents above the floor, the test passes 93–95 %.
+        for (name, (passed, above)) in [
+            ("Neo-Hookean", check(&nh, false)),
+            ("inverted", check(&Plain { inverted: true }, true)),
+            ("isochoric", check(&Isochoric, false)),
+            ("coupled", check(&Coupled, true)),
+        ] {
+            assert!(20 * passed >= 17 * above, "{name}: {passed} of {above}");
+        }
+        // A model that uses I₂ is never passed.
+        assert_eq!(check(&Model, false).0, 0);
     }
 
     /// The AVX2 build of the Hessian kernel has the baseline's bits (ψ, P
