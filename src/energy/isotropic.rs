@@ -376,7 +376,7 @@ fn hessian_into_baseline<M: IsotropicDensity, const D: usize, const DD: usize>(
         if D == 3 && projection != Projection::None {
             let f3 = Matrix3::from_column_slice(f.as_slice());
             let (_, d, dd) = &derivatives;
-            if without_i2_clears_floor(&f3, &inv, d, dd, e.hessian.as_slice(), projection.floor()) {
+            if without_i2_clears_floor(&f3, &inv, d, dd, projection.floor()) {
                 return;
             }
         }
@@ -435,7 +435,7 @@ fn combine<const D: usize>(g: &[SMatrix<f64, D, D>; 3], d: &SVector<f64, 3>) -> 
     p
 }
 
-/// `true` when every eigenvalue of the 3D tangent `a` of an isotropic
+/// `true` when every eigenvalue of the 3D tangent of an isotropic
 /// ψ̂(I₁, J) (one that ignores I₂: ψ̂₂ and ψ̂₂ₓ all zero; `false` otherwise)
 /// is at least `floor` plus a relative margin, shown from ψ̂'s derivatives
 /// `d`, `dd` at `inv` and two eigenvalue bounds of C = FᵀF: no singular
@@ -463,28 +463,26 @@ fn combine<const D: usize>(g: &[SMatrix<f64, D, D>; 3], d: &SVector<f64, 3>) -> 
 /// Neo-Hookean (K′ = diag(0, λ/J²) ⪰ 0) these are exactly the conditions of
 /// the hand-coded kernel's test.
 ///
-/// The margin, 10⁻⁸ of a bound on the tangent's spectral radius (its
-/// largest absolute column sum), keeps the block's condition number above
-/// the floor below 10⁸, where [`psd_above`](crate::projection::psd_above)
+/// The margin, 10⁻⁸ of a bound on the tangent's spectral radius (from the
+/// same derivatives and invariants), keeps the block's condition number
+/// above the floor below 10⁸, where [`psd_above`](crate::projection::psd_above)
 /// cannot fail in f64: `true` here implies that test's `true`, so the
 /// tangent returned unchanged is the one the analytic projection would
-/// have returned. `false` leaves the decision to it.
+/// have returned. `false` leaves the decision to it. Inlined, so that it
+/// is compiled for the caller's target features.
+#[inline(always)]
 fn without_i2_clears_floor(
     f: &Matrix3<f64>,
     inv: &Invariants<f64>,
     d: &Vector3<f64>,
     dd: &Matrix3<f64>,
-    a: &[f64],
     floor: f64,
 ) -> bool {
     let j = inv.j;
     if d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0) || !j.is_normal() {
         return false;
     }
-    let radius = a
-        .chunks_exact(9)
-        .map(|column| column.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
+    let radius = radius_without_i2(inv, d, dd);
     let lowest = 2.0 * d[0] - floor - 1e-8 * radius;
     if !(lowest > 0.0 && radius.is_finite()) {
         return false;
@@ -521,6 +519,20 @@ fn without_i2_clears_floor(
         f64::NEG_INFINITY
     };
     eigenvalues_within3(&(f.transpose() * f), lo, hi)
+}
+
+/// A bound on the spectral radius of the 3D tangent of a ψ̂(I₁, J) from
+/// its derivatives: ρ ≤ 2|ψ̂₁| + |ψ̂_J| ‖∂²J/∂F²‖ + Σₐ_b |ψ̂ₐ_b| ‖∂Iₐ/∂F‖
+/// ‖∂I_b/∂F‖, with ‖∂²J/∂F²‖²_F = 4 I₁, ‖∂I₁/∂F‖² = 4 I₁, ‖∂J/∂F‖² =
+/// ‖cof F‖² = I₂ and 2√(I₁I₂) ≤ I₁ + I₂: no pass over the 81 entries.
+#[inline(always)]
+fn radius_without_i2(inv: &Invariants<f64>, d: &Vector3<f64>, dd: &Matrix3<f64>) -> f64 {
+    let (i1, i2) = (inv.i1, inv.i2);
+    2.0 * d[0].abs()
+        + 2.0 * d[2].abs() * i1.sqrt()
+        + 4.0 * dd[(0, 0)].abs() * i1
+        + 2.0 * dd[(0, 2)].abs() * (i1 + i2)
+        + dd[(2, 2)].abs() * i2
 }
 
 /// ∂²ψ̂/∂σᵢ∂σⱼ and the pair quotients of [`StretchHessian`] from ψ̂'s
@@ -654,7 +666,8 @@ mod tests {
 
     /// Every tangent [`without_i2_clears_floor`] passes has its smallest
     /// eigenvalue above the floor, and the route through it returns the
-    /// bits of the analytic projection of the same tangent; it passes most
+    /// bits of the analytic projection of the same tangent, whose spectral
+    /// radius is within [`radius_without_i2`]; it passes most
     /// of the tangents that are above the floor (≥ 85 %: it is not
     /// vacuous), and none of a model that uses I₂. (Near rest the
     /// Neo-Hookean's rotation modes are ≈ 0, on either side of the floor 0.)
@@ -674,21 +687,19 @@ mod tests {
                     }
                     let inv = Invariants::of(&f);
                     let (_, d, dd) = invariant_derivatives(m, &inv);
-                    let lowest = raw.hessian.symmetric_eigen().eigenvalues.min();
+                    let eigenvalues = raw.hessian.symmetric_eigen().eigenvalues;
+                    let lowest = eigenvalues.min();
+                    if d[1] == 0.0 && dd.row(1).iter().all(|&x| x == 0.0) {
+                        let radius = eigenvalues.amax();
+                        assert!(radius <= radius_without_i2(&inv, &d, &dd), "F = {f}");
+                    }
                     for projection in [
                         Projection::Clamp(0.0),
                         Projection::Abs,
                         Projection::Clamp(3.0),
                     ] {
                         let floor = projection.floor();
-                        let pass = without_i2_clears_floor(
-                            &f,
-                            &inv,
-                            &d,
-                            &dd,
-                            raw.hessian.as_slice(),
-                            floor,
-                        );
+                        let pass = without_i2_clears_floor(&f, &inv, &d, &dd, floor);
                         above += usize::from(lowest >= floor);
                         if pass {
                             passed += 1;

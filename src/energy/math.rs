@@ -593,7 +593,9 @@ pub fn tangent_from_directional<const D: usize, const DD: usize>(
 /// `true` when every eigenvalue of the symmetric 3 × 3 matrix `m` lies
 /// strictly between `lo` and `hi` (either may be infinite), by Sylvester's
 /// criterion on hi I − m and m − lo I (three leading minors each, all
-/// positive): no eigen-decomposition. `false` for NaN input.
+/// positive): no eigen-decomposition. `false` for NaN input. Inlined, so
+/// that it is compiled for the caller's target features.
+#[inline(always)]
 pub fn eigenvalues_within3(m: &Matrix3<f64>, lo: f64, hi: f64) -> bool {
     let definite = |s: Matrix3<f64>| {
         let minor2 = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(1, 0)];
