@@ -101,7 +101,9 @@ impl EnergyDensity for StableNeoHookean {
                 e.value = self.closed_psi_stress_tangent_into(f, &mut e.gradient, &mut e.hessian);
                 // Only admissible states are projected (ψ = +∞ or NaN: zero).
                 if e.value.is_finite() {
-                    self.closed_projection_in_place(f, &mut e.hessian, projection);
+                    if !self.clears_floor(f, projection) {
+                        self.closed_projection_in_place(f, &mut e.hessian, projection);
+                    }
                 } else {
                     e.hessian.fill(0.0);
                 }
@@ -147,6 +149,32 @@ impl StableNeoHookean {
             &mut [p.as_mut_slice(), a.as_mut_slice()],
             || finite_entries(f),
         )
+    }
+
+    /// `true` when the tangent at `f` (3D, admissible) is shown above the
+    /// projection's floor without singular values or a 9 × 9 elimination:
+    /// ψ is a ψ̂(I₁, J) with ψ̂₁ = μ'/2 (1 − 1/(I₁+1)), ψ̂₁₁ = μ'/(2(I₁+1)²),
+    /// ψ̂_J = λ'(J − α), ψ̂_JJ = λ', ψ̂₁_J = 0, so the invariant family's
+    /// test applies ([`I1JDerivatives::tangent_above`]). `true` implies the LDLᵀ test of [`project_isotropic_in_place`]
+    /// passes, so the tangent returned unchanged is the one it returns;
+    /// `false` leaves the decision to it.
+    fn clears_floor<const D: usize>(&self, f: &SMatrix<f64, D, D>, projection: Projection) -> bool {
+        if D != 3 || projection == Projection::None {
+            return false;
+        }
+        let f = Matrix3::from_column_slice(f.as_slice());
+        let (mu, lambda) = self.parameters(3);
+        let inv = Invariants::of(&f);
+        let q = 1.0 / (inv.i1 + 1.0);
+        I1JDerivatives {
+            invariants: inv,
+            d1: 0.5 * mu * (1.0 - q),
+            dj: lambda * (inv.j - Self::alpha(3, mu, lambda)),
+            d11: 0.5 * mu * q * q,
+            d1j: 0.0,
+            djj: lambda,
+        }
+        .tangent_above(&f, projection.floor())
     }
 
     /// Analytic eigensystem on the rotation-variant SVD (σ₂ < 0 when

@@ -163,7 +163,7 @@ pub mod prelude {
     pub use crate::evaluation::{
         DensityEvaluation, Evaluation, Need, StencilEvaluation, VertexEvaluation,
     };
-    pub use crate::isotropic::{Invariants, IsotropicDensity};
+    pub use crate::isotropic::{I1JDerivatives, Invariants, IsotropicDensity};
     pub use crate::lame::Lame;
     pub use crate::math::*;
     pub use crate::projection::{

@@ -435,24 +435,52 @@ fn combine<const D: usize>(g: &[SMatrix<f64, D, D>; 3], d: &SVector<f64, 3>) -> 
     p
 }
 
-/// `true` when every eigenvalue of the 3D tangent of an isotropic
-/// ψ̂(I₁, J) (one that ignores I₂: ψ̂₂ and ψ̂₂ₓ all zero; `false` otherwise)
-/// is at least `floor` plus a relative margin, shown from ψ̂'s derivatives
-/// `d`, `dd` at `inv` and two eigenvalue bounds of C = FᵀF: no singular
-/// values and no 9 × 9 elimination.
+/// [`I1JDerivatives::tangent_above`] for ψ̂'s derivatives `d`, `dd` (over
+/// I₁, I₂, J) at `inv`; `false` for a ψ̂ that uses I₂ (ψ̂₂ or any ψ̂₂ₓ
+/// nonzero).
+#[inline(always)]
+fn without_i2_clears_floor(
+    f: &Matrix3<f64>,
+    inv: &Invariants<f64>,
+    d: &Vector3<f64>,
+    dd: &Matrix3<f64>,
+    floor: f64,
+) -> bool {
+    if d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0) {
+        return false;
+    }
+    I1JDerivatives {
+        invariants: *inv,
+        d1: d[0],
+        dj: d[2],
+        d11: dd[(0, 0)],
+        d1j: dd[(0, 2)],
+        djj: dd[(2, 2)],
+    }
+    .tangent_above(f, floor)
+}
+
+/// The first and second derivatives of an isotropic energy ψ̂(I₁, J) (one
+/// that ignores I₂) at the invariants of a 3 × 3 F: what
+/// [`tangent_above`](Self::tangent_above) reads to show, without singular
+/// values, that the tangent ∂²ψ/∂F² needs no projection. The invariant
+/// family uses it for every model that ignores I₂; a hand-coded kernel of
+/// such a ψ (the built-in stable Neo-Hookean) fills it from its closed
+/// forms and skips the projection where it answers `true`.
 ///
 /// In the singular-value basis the tangent's eigenvalues are (module
-/// documentation, [`stretch_hessian`]) the pair modes 2ψ̂₁ ∓ ψ̂_J σₖ and
+/// documentation) the pair modes 2ψ̂₁ ∓ ψ̂_J σₖ and
 /// those of the scaling block
 ///
-/// S = 2ψ̂₁ I + ψ̂_J [σₖ]ᵢ≠ⱼ + [u v] K [u v]ᵀ,  uᵢ = σᵢ, vᵢ = J/σᵢ,
-/// K = [[4ψ̂₁₁, 2ψ̂₁_J], [2ψ̂₁_J, ψ̂_JJ]].
+/// S = 2ψ̂₁ I + ψ̂_J M + U K Uᵀ, M the 3 × 3 with zero diagonal and
+/// Mᵢⱼ = σₖ, U = (u v) with uᵢ = σᵢ, vᵢ = J/σᵢ, and
+/// K = ((4ψ̂₁₁, 2ψ̂₁_J), (2ψ̂₁_J, ψ̂_JJ)).
 ///
-/// With [σₖ]ᵢ≠ⱼ = vvᵀ/J − diag(J/σᵢ²) this is the sum of
-/// diag(2ψ̂₁ − ψ̂_J J/σᵢ²) and the rank-2 part [u v] K′ [u v]ᵀ,
+/// With M = vvᵀ/J − diag(J/σᵢ²) this is the sum of
+/// diag(2ψ̂₁ − ψ̂_J J/σᵢ²) and the rank-2 part U K′ Uᵀ,
 /// K′ = K + diag(0, ψ̂_J/J). The rank-2 part's smallest eigenvalue is
-/// min(0, λ_min(K′G)) with the Gram matrix G = [u v]ᵀ[u v] =
-/// [[I₁, 3J], [3J, I₂]], all invariants. So with a = 2ψ̂₁ − floor − margin
+/// min(0, λ_min(K′G)) with the Gram matrix G = UᵀU =
+/// ((I₁, 3J), (3J, I₂)), all invariants. So with a = 2ψ̂₁ − floor − margin
 /// and s = a + min(0, λ_min(K′G)) (Weyl's inequality), every eigenvalue
 /// clears the floor if a > 0, s > 0 and
 ///
@@ -468,71 +496,84 @@ fn combine<const D: usize>(g: &[SMatrix<f64, D, D>; 3], d: &SVector<f64, 3>) -> 
 /// above the floor below 10⁸, where [`psd_above`](crate::projection::psd_above)
 /// cannot fail in f64: `true` here implies that test's `true`, so the
 /// tangent returned unchanged is the one the analytic projection would
-/// have returned. `false` leaves the decision to it. Inlined, so that it
-/// is compiled for the caller's target features.
-#[inline(always)]
-fn without_i2_clears_floor(
-    f: &Matrix3<f64>,
-    inv: &Invariants<f64>,
-    d: &Vector3<f64>,
-    dd: &Matrix3<f64>,
-    floor: f64,
-) -> bool {
-    let j = inv.j;
-    if d[1] != 0.0 || dd.row(1).iter().any(|&x| x != 0.0) || !j.is_normal() {
-        return false;
-    }
-    let radius = radius_without_i2(inv, d, dd);
-    let lowest = 2.0 * d[0] - floor - 1e-8 * radius;
-    if !(lowest > 0.0 && radius.is_finite()) {
-        return false;
-    }
-    let (k11, k12, k22) = (4.0 * dd[(0, 0)], 2.0 * dd[(0, 2)], dd[(2, 2)] + d[2] / j);
-    let rank2 = if k11 >= 0.0 && k22 >= 0.0 && k11 * k22 >= k12 * k12 {
-        0.0
-    } else {
-        // λ_min(K′G) = (t − √(t² − 4δ))/2, t = tr(K′G), δ = det K′ det G
-        // (det G ≥ 0: Cauchy–Schwarz), in the form without cancellation.
-        let t = k11 * inv.i1 + 6.0 * k12 * j + k22 * inv.i2;
-        let delta = (k11 * k22 - k12 * k12) * (inv.i1 * inv.i2 - 9.0 * j * j);
-        let root = (t * t - 4.0 * delta).max(0.0).sqrt();
-        let low = if t >= 0.0 {
-            2.0 * delta / (t + root)
-        } else {
-            0.5 * (t - root)
-        };
-        low.min(0.0)
-    };
-    let scaling = lowest + rank2;
-    if scaling.is_nan() || scaling <= 0.0 {
-        return false;
-    }
-    let hi = if d[2] == 0.0 {
-        f64::INFINITY
-    } else {
-        let s = lowest / d[2].abs();
-        s * s
-    };
-    let lo = if d[2] * j > 0.0 {
-        d[2] * j / scaling
-    } else {
-        f64::NEG_INFINITY
-    };
-    eigenvalues_within3(&(f.transpose() * f), lo, hi)
+/// have returned. `false` leaves the decision to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct I1JDerivatives {
+    /// I₁, I₂ and J of F (3D).
+    pub invariants: Invariants<f64>,
+    /// ψ̂₁ = ∂ψ̂/∂I₁.
+    pub d1: f64,
+    /// ψ̂_J = ∂ψ̂/∂J.
+    pub dj: f64,
+    /// ψ̂₁₁ = ∂²ψ̂/∂I₁².
+    pub d11: f64,
+    /// ψ̂₁_J = ∂²ψ̂/∂I₁∂J.
+    pub d1j: f64,
+    /// ψ̂_JJ = ∂²ψ̂/∂J².
+    pub djj: f64,
 }
 
-/// A bound on the spectral radius of the 3D tangent of a ψ̂(I₁, J) from
-/// its derivatives: ρ ≤ 2|ψ̂₁| + |ψ̂_J| ‖∂²J/∂F²‖ + Σₐ_b |ψ̂ₐ_b| ‖∂Iₐ/∂F‖
-/// ‖∂I_b/∂F‖, with ‖∂²J/∂F²‖²_F = 4 I₁, ‖∂I₁/∂F‖² = 4 I₁, ‖∂J/∂F‖² =
-/// ‖cof F‖² = I₂ and 2√(I₁I₂) ≤ I₁ + I₂: no pass over the 81 entries.
-#[inline(always)]
-fn radius_without_i2(inv: &Invariants<f64>, d: &Vector3<f64>, dd: &Matrix3<f64>) -> f64 {
-    let (i1, i2) = (inv.i1, inv.i2);
-    2.0 * d[0].abs()
-        + 2.0 * d[2].abs() * i1.sqrt()
-        + 4.0 * dd[(0, 0)].abs() * i1
-        + 2.0 * dd[(0, 2)].abs() * (i1 + i2)
-        + dd[(2, 2)].abs() * i2
+impl I1JDerivatives {
+    /// `true` when every eigenvalue of ∂²ψ/∂F² at the 3 × 3 `f` (the F of
+    /// [`Self::invariants`]) is at least `floor` plus the margin (type
+    /// documentation); `false` when that cannot be shown this way (then
+    /// test the tangent itself, e.g. with [`project_isotropic_in_place`]).
+    /// Inlined, so that it is compiled for the caller's target features.
+    #[inline(always)]
+    pub fn tangent_above(&self, f: &Matrix3<f64>, floor: f64) -> bool {
+        let Invariants { i1, i2, j, .. } = self.invariants;
+        let radius = self.radius();
+        let lowest = 2.0 * self.d1 - floor - 1e-8 * radius;
+        if !(lowest > 0.0 && radius.is_finite() && j.is_normal()) {
+            return false;
+        }
+        let (k11, k12, k22) = (4.0 * self.d11, 2.0 * self.d1j, self.djj + self.dj / j);
+        let rank2 = if k11 >= 0.0 && k22 >= 0.0 && k11 * k22 >= k12 * k12 {
+            0.0
+        } else {
+            // λ_min(K′G) = (t − √(t² − 4δ))/2, t = tr(K′G), δ = det K′ det G
+            // (det G ≥ 0: Cauchy–Schwarz), in the form without cancellation.
+            let t = k11 * i1 + 6.0 * k12 * j + k22 * i2;
+            let delta = (k11 * k22 - k12 * k12) * (i1 * i2 - 9.0 * j * j);
+            let root = (t * t - 4.0 * delta).max(0.0).sqrt();
+            let low = if t >= 0.0 {
+                2.0 * delta / (t + root)
+            } else {
+                0.5 * (t - root)
+            };
+            low.min(0.0)
+        };
+        let scaling = lowest + rank2;
+        if scaling.is_nan() || scaling <= 0.0 {
+            return false;
+        }
+        let hi = if self.dj == 0.0 {
+            f64::INFINITY
+        } else {
+            let s = lowest / self.dj.abs();
+            s * s
+        };
+        let lo = if self.dj * j > 0.0 {
+            self.dj * j / scaling
+        } else {
+            f64::NEG_INFINITY
+        };
+        eigenvalues_within3(&(f.transpose() * f), lo, hi)
+    }
+
+    /// A bound on the tangent's spectral radius: ρ ≤ 2|ψ̂₁| + |ψ̂_J|
+    /// ‖∂²J/∂F²‖ + Σₐ_b |ψ̂ₐ_b| ‖∂Iₐ/∂F‖ ‖∂I_b/∂F‖, with ‖∂²J/∂F²‖²_F = 4 I₁,
+    /// ‖∂I₁/∂F‖² = 4 I₁, ‖∂J/∂F‖² = ‖cof F‖² = I₂ and 2√(I₁I₂) ≤ I₁ + I₂:
+    /// no pass over the 81 entries.
+    #[inline(always)]
+    fn radius(&self) -> f64 {
+        let Invariants { i1, i2, .. } = self.invariants;
+        2.0 * self.d1.abs()
+            + 2.0 * self.dj.abs() * i1.sqrt()
+            + 4.0 * self.d11.abs() * i1
+            + 2.0 * self.d1j.abs() * (i1 + i2)
+            + self.djj.abs() * i2
+    }
 }
 
 /// ∂²ψ̂/∂σᵢ∂σⱼ and the pair quotients of [`StretchHessian`] from ψ̂'s
@@ -667,7 +708,7 @@ mod tests {
     /// Every tangent [`without_i2_clears_floor`] passes has its smallest
     /// eigenvalue above the floor, and the route through it returns the
     /// bits of the analytic projection of the same tangent, whose spectral
-    /// radius is within [`radius_without_i2`]; it passes most
+    /// radius is within [`I1JDerivatives::radius`]; it passes most
     /// of the tangents that are above the floor (≥ 85 %: it is not
     /// vacuous), and none of a model that uses I₂. (Near rest the
     /// Neo-Hookean's rotation modes are ≈ 0, on either side of the floor 0.)
@@ -691,7 +732,16 @@ mod tests {
                     let lowest = eigenvalues.min();
                     if d[1] == 0.0 && dd.row(1).iter().all(|&x| x == 0.0) {
                         let radius = eigenvalues.amax();
-                        assert!(radius <= radius_without_i2(&inv, &d, &dd), "F = {f}");
+                        let bound = I1JDerivatives {
+                            invariants: inv,
+                            d1: d[0],
+                            dj: d[2],
+                            d11: dd[(0, 0)],
+                            d1j: dd[(0, 2)],
+                            djj: dd[(2, 2)],
+                        }
+                        .radius();
+                        assert!(radius <= bound, "F = {f}");
                     }
                     for projection in [
                         Projection::Clamp(0.0),
