@@ -131,7 +131,7 @@ impl NeoHookean {
         if let Some(ln_j) = self.closed_psi_stress_tangent_into::<D, DD>(f, e)
             && projection != Projection::None
             && e.value.is_finite()
-            && !self.clears_floor(f, ln_j, e.hessian.as_slice(), projection.floor())
+            && !self.clears_floor(f, ln_j, projection.floor())
         {
             self.closed_projection_in_place(f, &mut e.hessian, projection);
         }
@@ -160,64 +160,32 @@ impl NeoHookean {
         Some(ln_j)
     }
 
-    /// `true` when every eigenvalue of the tangent `a` at `f` (3D,
-    /// admissible) is at least `floor` plus a relative margin, shown from
-    /// bounds on FᵀF's eigenvalues σᵢ² instead of the σᵢ themselves. With
-    /// c = μ − λ ln J, μ' = μ − floor − margin and λ ≥ 0 (see
-    /// [`Self::closed_projection_in_place`] for the eigenvalues):
-    /// - the rotation (c > 0) or shear (c < 0) modes μ ∓ c/(σᵢσⱼ) clear the
-    ///   floor iff |c|/(σᵢσⱼ) ≤ μ' for every pair, i.e. σ_max ≤ μ' J/|c|;
-    /// - the other pair modes are ≥ μ; the scaling block diag(μ + c/σᵢ²) +
-    ///   λ (1/σ)(1/σ)ᵀ is ≥ μ for c ≥ 0, and for c < 0 clears the floor if
-    ///   σ_min² ≥ |c|/μ' (sufficient, not necessary).
-    ///
-    /// Both are eigenvalue bounds of the symmetric 3 × 3 FᵀF, tested by
-    /// Sylvester's criterion ([`eigenvalues_within3`]): no SVD, no trigonometry.
-    /// The margin, 10⁻⁸ of a bound on the tangent's spectral radius (its
-    /// largest absolute row sum), keeps the block's condition number above
-    /// the floor below 10⁸, where the LDLᵀ test of [`project_isotropic`]
-    /// cannot fail in f64: `true` here implies that test's `true`, so the
-    /// tangent returned unchanged is the one [`project_isotropic`] would
-    /// have returned.
-    /// `false` leaves the decision to that test.
+    /// `true` when every eigenvalue of the tangent at `f` (3D, admissible)
+    /// is shown above `floor` without singular values: ψ is a ψ̂(I₁, J) with
+    /// ψ̂₁ = μ/2, ψ̂_J = (λ ln J − μ)/J, ψ̂_JJ = (μ + λ − λ ln J)/J² and
+    /// ψ̂₁₁ = ψ̂₁_J = 0 ([`I1JDerivatives::tangent_above`]; for λ ≥ 0 its
+    /// conditions are σ_max ≤ μ′J/|c| and, for c = μ − λ ln J < 0,
+    /// σ_min² ≥ |c|/μ′, μ′ = μ − floor − margin). `true` implies the LDLᵀ
+    /// test of [`project_isotropic_in_place`] passes, so the tangent
+    /// returned unchanged is the one the analytic projection returns.
     /// `ln_j` is ln J from the tangent's own evaluation (not recomputed).
-    fn clears_floor<const D: usize>(
-        &self,
-        f: &SMatrix<f64, D, D>,
-        ln_j: f64,
-        a: &[f64],
-        floor: f64,
-    ) -> bool {
+    fn clears_floor<const D: usize>(&self, f: &SMatrix<f64, D, D>, ln_j: f64, floor: f64) -> bool {
+        if D != 3 {
+            return false;
+        }
         let Lame { mu, lambda, .. } = self.lame;
-        if D != 3 || lambda < 0.0 {
-            return false;
-        }
         let f = Matrix3::from_column_slice(f.as_slice());
-        let j = f.determinant();
-        if !(j.is_normal() && j > 0.0) {
-            return false;
+        let invariants = Invariants::of(&f);
+        let j = invariants.j;
+        I1JDerivatives {
+            invariants,
+            d1: 0.5 * mu,
+            dj: (lambda * ln_j - mu) / j,
+            d11: 0.0,
+            d1j: 0.0,
+            djj: (mu + lambda - lambda * ln_j) / (j * j),
         }
-        let radius = a
-            .chunks_exact(9)
-            .map(|column| column.iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max);
-        let mu_floor = mu - floor - 1e-8 * radius;
-        let c = mu - lambda * ln_j;
-        if !(mu_floor > 0.0 && radius.is_finite()) {
-            return false;
-        }
-        let hi = if c == 0.0 {
-            f64::INFINITY
-        } else {
-            let s = mu_floor * j / c.abs();
-            s * s
-        };
-        let lo = if c < 0.0 {
-            -c / mu_floor
-        } else {
-            f64::NEG_INFINITY
-        };
-        eigenvalues_within3(&(f.transpose() * f), lo, hi)
+        .tangent_above(&f, floor)
     }
 
     /// Analytic eigensystem (Smith, De Goes, Kim 2019) with
