@@ -372,14 +372,20 @@ fn hessian_into_baseline<M: IsotropicDensity, const D: usize, const DD: usize>(
         &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
         || finite_entries(f),
     );
-    if e.value.is_finite() {
-        if D == 3 && projection != Projection::None {
-            let f3 = Matrix3::from_column_slice(f.as_slice());
-            let (_, d, dd) = &derivatives;
-            if without_i2_clears_floor(&f3, &inv, d, dd, projection.floor()) {
-                return;
-            }
-        }
+    let (_, d, dd) = &derivatives;
+    let cleared = D == 3
+        && projection != Projection::None
+        && d[1] == 0.0
+        && dd.row(1).iter().all(|&x| x == 0.0)
+        && e.value.is_finite()
+        && without_i2_clears_floor(
+            &Matrix3::from_column_slice(f.as_slice()),
+            &inv,
+            d,
+            dd,
+            projection.floor(),
+        );
+    if e.value.is_finite() && !cleared {
         project_isotropic_in_place(f, &mut e.hessian, projection, true, |s| {
             stretch_hessian(&derivatives, s)
         });
