@@ -503,6 +503,49 @@ fn without_i2_clears_floor(
 /// cannot fail in f64: `true` here implies that test's `true`, so the
 /// tangent returned unchanged is the one the analytic projection would
 /// have returned. `false` leaves the decision to it.
+///
+/// ```
+/// use ergon::prelude::*;
+/// use ergon::projection::psd_above;
+///
+/// // Neo-Hookean, ψ̂ = μ/2 (I₁ − 3) − μ ln J + λ/2 ln² J, at a stretched F.
+/// let (mu, lambda) = (1.0_f64, 4.0_f64);
+/// let f = Matrix3::<f64>::new(1.2, 0.1, -0.05, 0.02, 0.9, 0.1, 0.03, -0.1, 1.05);
+/// let invariants = Invariants::of(&f);
+/// let (j, ln_j) = (invariants.j, invariants.j.ln());
+/// let d = I1JDerivatives {
+///     invariants,
+///     d1: 0.5 * mu,
+///     dj: (lambda * ln_j - mu) / j,
+///     d11: 0.0,
+///     d1j: 0.0,
+///     djj: (mu + lambda - lambda * ln_j) / (j * j),
+/// };
+/// assert!(d.tangent_above(&f, 0.0));
+/// // The tangent itself (AD over the 9 entries of F) agrees.
+/// struct Nh(f64, f64);
+/// impl IsotropicDensity for Nh {
+///     fn psi_invariants<T: Real>(&self, inv: &Invariants<T>) -> T {
+///         let ln_j = inv.j.ln();
+///         (inv.i1 - 3.0) * (0.5 * self.0) - ln_j * self.0 + ln_j * ln_j * (0.5 * self.1)
+///     }
+/// }
+/// let (_, _, a) = ergon::ad::psi_stress_tangent::<_, 3, 9>(&Nh(mu, lambda), &f);
+/// assert!(psd_above(&a, 0.0));
+/// // Under strong compression the rotation modes go negative: no claim.
+/// let g = Matrix3::from_diagonal(&Vector3::<f64>::new(0.3, 1.0, 1.0));
+/// let inv = Invariants::of(&g);
+/// let ln_j = inv.j.ln();
+/// let d = I1JDerivatives {
+///     invariants: inv,
+///     dj: (lambda * ln_j - mu) / inv.j,
+///     djj: (mu + lambda - lambda * ln_j) / (inv.j * inv.j),
+///     ..d
+/// };
+/// assert!(!d.tangent_above(&g, 0.0));
+/// let (_, _, a) = ergon::ad::psi_stress_tangent::<_, 3, 9>(&Nh(mu, lambda), &g);
+/// assert!(!psd_above(&a, 0.0));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct I1JDerivatives {
     /// I₁, I₂ and J of F (3D).
