@@ -429,7 +429,10 @@ pub struct Svd3 {
 /// `signed = true`: the rotation-variant SVD of Irving et al. (2004): U and V
 /// are rotations and σ₂ carries the sign of det F (inversion-aware energies
 /// such as Stable Neo-Hookean need it). Returns `None` for non-finite F or
-/// F = 0.
+/// F = 0. Scale-safe: an F far from unit size (‖F‖²_F outside
+/// [2⁻⁵⁰⁰, 2⁵⁰⁰], where FᵀF would lose digits or leave f64) is decomposed
+/// as the power-of-two multiple 2ᵏF of unit size, exactly, and σ scaled
+/// back: the relative accuracy is the same from 10⁻³⁰⁰ to 10³⁰⁰.
 pub fn svd3(f: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
     svd3_inlined(f, signed)
 }
@@ -440,7 +443,58 @@ pub(crate) fn svd3_inlined(f: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
     if !f.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let (q, lambda) = jacobi_eigen_inlined(&f.tr_mul(f));
+    let c = f.tr_mul(f);
+    // ‖F‖² within [2⁻⁵⁰⁰, 2⁵⁰⁰]: FᵀF and the products below stay far from
+    // f64's limits. Outside (F = 10⁻²⁰⁰ I, where FᵀF underflows to 0, or
+    // 10¹⁶⁰ I, where it overflows), the SVD of a power-of-two multiple.
+    let size = c.trace();
+    let (g, c, back) = if (SVD_SIZE_MIN..=SVD_SIZE_MAX).contains(&size) {
+        (*f, c, None)
+    } else {
+        let (g, back) = rescaled(f);
+        (g, g.tr_mul(&g), Some(back))
+    };
+    let mut svd = svd3_of_gram(&g, &c, signed)?;
+    if let Some([b0, b1]) = back {
+        svd.sigma = svd.sigma * b0 * b1;
+    }
+    Some(svd)
+}
+
+/// ‖F‖²_F below which [`svd3`] works on a rescaled F: 2⁻⁵⁰⁰.
+const SVD_SIZE_MIN: f64 = 3.054936363499605e-151;
+/// ‖F‖²_F above which [`svd3`] works on a rescaled F: 2⁵⁰⁰.
+const SVD_SIZE_MAX: f64 = 3.273390607896142e150;
+
+/// 2ᵏ for |k| ≤ 1022, exactly.
+fn power_of_two(k: i32) -> f64 {
+    debug_assert!(k.abs() <= 1022);
+    f64::from_bits(((1023 + k) as u64) << 52)
+}
+
+/// G = 2ᵏ F with max |Gᵢⱼ| ∈ [1, 2) for a finite nonzero F (exact: a
+/// power of two, applied in two factors so that each is a normal number),
+/// and the two factors of 2⁻ᵏ that take G's singular values back to F's
+/// (U and V are G's). F = 0 is returned as is.
+#[cold]
+#[inline(never)]
+fn rescaled(f: &Matrix3<f64>) -> (Matrix3<f64>, [f64; 2]) {
+    let largest = f.amax();
+    if largest == 0.0 {
+        return (*f, [1.0, 1.0]);
+    }
+    let e = largest.log2().floor() as i32;
+    let (k1, k2) = (-e / 2, -e - (-e / 2));
+    (
+        f * power_of_two(k1) * power_of_two(k2),
+        [power_of_two(-k1), power_of_two(-k2)],
+    )
+}
+
+/// The body of [`svd3`] for a finite F and its C = FᵀF.
+#[inline(always)]
+fn svd3_of_gram(f: &Matrix3<f64>, c: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
+    let (q, lambda) = jacobi_eigen_inlined(c);
     // Descending, ties in index order: a three-element bubble sort (what a
     // stable sort does, without its general machinery).
     let mut order = [0usize, 1, 2];
