@@ -366,16 +366,11 @@ mod tests {
         );
     }
 
-    /// A small deterministic generator (no dependency, reproducible).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
+    use crate::linalg::Lcg;
+
+    /// Uniform in [−1, 1).
+    fn next(r: &mut Lcg) -> f64 {
+        r.unit() * 2.0 - 1.0
     }
 
     /// Random deformation gradients I + 0.3 R with det F > 0, plus one with
@@ -383,7 +378,7 @@ mod tests {
     fn samples<const D: usize>(seed: u64, inverted: bool) -> Vec<SMatrix<f64, D, D>> {
         let mut r = Lcg(seed);
         let mut out: Vec<_> = (0..4)
-            .map(|_| SMatrix::<f64, D, D>::identity() + SMatrix::from_fn(|_, _| 0.3 * r.next()))
+            .map(|_| SMatrix::<f64, D, D>::identity() + SMatrix::from_fn(|_, _| 0.3 * next(&mut r)))
             .collect();
         assert!(out.iter().all(|f| crate::math::det(f) > 0.0));
         if inverted {
@@ -775,7 +770,8 @@ mod tests {
         ];
         check_stencil("hinge", &Hinge, &hinge);
         let mut r = Lcg(42);
-        let five: [Vector3<f64>; 5] = std::array::from_fn(|_| p(r.next(), r.next(), r.next()));
+        let five: [Vector3<f64>; 5] =
+            std::array::from_fn(|_| p(next(&mut r), next(&mut r), next(&mut r)));
         check_stencil("five", &Five, &five);
         let rest = [
             p(0.0, 0.0, 0.0),

@@ -295,13 +295,8 @@ mod tests {
     /// A symmetric matrix of `n` rows with pseudo-random entries on a
     /// pseudo-random pattern (blocks cut anywhere: n need not be 3k).
     fn random_symmetric(n: usize, seed: u64) -> SparseColMat<usize, f64> {
-        let mut s = seed;
-        let mut next = move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut r = crate::linalg::Lcg(seed);
+        let mut next = move || r.unit();
         let mut t = Vec::new();
         for i in 0..n {
             t.push(Triplet::new(i, i, 4.0 + next()));

@@ -8,6 +8,23 @@ pub mod projection;
 
 use faer::sparse::SparseColMatRef;
 
+/// A small deterministic generator for the unit tests (no dependency,
+/// reproducible): Knuth's MMIX linear congruential step, 53 bits of it.
+#[cfg(test)]
+pub(crate) struct Lcg(pub u64);
+
+#[cfg(test)]
+impl Lcg {
+    /// The next number, uniform in [0, 1).
+    pub(crate) fn unit(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// Whether this CPU has AVX2, for the kernels that carry an AVX2 build of
 /// their own code (the block product, the element Hessian contraction, the
 /// MPM transfers). Those builds enable AVX2 without FMA: no operation is

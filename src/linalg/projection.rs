@@ -742,13 +742,8 @@ mod tests {
     /// Q diag(λ) Qᵀ with Q orthogonal from a QR of pseudo-random entries and
     /// λ spread over [1, 10³], its smallest entry replaced by `lowest`.
     fn block<const K: usize>(seed: u64, lowest: f64) -> SMatrix<f64, K, K> {
-        let mut state = seed;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut r = crate::linalg::Lcg(seed);
+        let mut next = || r.unit() - 0.5;
         let q = nalgebra::DMatrix::<f64>::from_fn(K, K, |_, _| next())
             .qr()
             .q();
