@@ -155,9 +155,10 @@ impl StableNeoHookean {
     /// projection's floor without singular values or a 9 × 9 elimination:
     /// ψ is a ψ̂(I₁, J) with ψ̂₁ = μ'/2 (1 − 1/(I₁+1)), ψ̂₁₁ = μ'/(2(I₁+1)²),
     /// ψ̂_J = λ'(J − α), ψ̂_JJ = λ', ψ̂₁_J = 0, so the invariant family's
-    /// test applies ([`I1JDerivatives::tangent_above`]). `true` implies the LDLᵀ test of [`project_isotropic_in_place`]
-    /// passes, so the tangent returned unchanged is the one it returns;
-    /// `false` leaves the decision to it.
+    /// test applies ([`I1JDerivatives::tangent_above`]). `true` implies the
+    /// LDLᵀ test of [`project_isotropic_in_place`] passes, so the tangent
+    /// returned unchanged is the one it returns; `false` leaves the
+    /// decision to it.
     fn clears_floor<const D: usize>(&self, f: &SMatrix<f64, D, D>, projection: Projection) -> bool {
         if D != 3 || projection == Projection::None {
             return false;

@@ -372,12 +372,12 @@ fn hessian_into_baseline<M: IsotropicDensity, const D: usize, const DD: usize>(
         &mut [e.gradient.as_mut_slice(), e.hessian.as_mut_slice()],
         || finite_entries(f),
     );
+    if !e.value.is_finite() {
+        return;
+    }
     let (_, d, dd) = &derivatives;
     let cleared = D == 3
         && projection != Projection::None
-        && d[1] == 0.0
-        && dd.row(1).iter().all(|&x| x == 0.0)
-        && e.value.is_finite()
         && without_i2_clears_floor(
             &Matrix3::from_column_slice(f.as_slice()),
             &inv,
@@ -385,7 +385,7 @@ fn hessian_into_baseline<M: IsotropicDensity, const D: usize, const DD: usize>(
             dd,
             projection.floor(),
         );
-    if e.value.is_finite() && !cleared {
+    if !cleared {
         project_isotropic_in_place(f, &mut e.hessian, projection, true, |s| {
             stretch_hessian(&derivatives, s)
         });
@@ -740,15 +740,10 @@ mod tests {
         }
     }
 
-    /// Pseudo-random F = I + `scale` · noise, and F with one reflected row.
+    /// Pseudo-random F = I + `scale` · noise.
     fn deformations(seed: u64, count: usize, scale: f64) -> Vec<Matrix3<f64>> {
-        let mut state = seed;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut r = crate::linalg::Lcg(seed);
+        let mut next = || r.unit() - 0.5;
         (0..count)
             .map(|_| Matrix3::identity() + Matrix3::from_fn(|_, _| scale * next()))
             .collect()
