@@ -210,6 +210,23 @@ fn extreme() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// Beyond `extreme()`'s 10^±150: a generic, a graded and an inverted F
+/// times 10⁻³⁰⁰ … 10³⁰⁰, where FᵀF under- or overflows (the stretch
+/// family's SVD gave ψ = NaN at 10⁻²⁰⁰ and 10¹⁶⁰ before it rescaled).
+#[test]
+fn densities_never_nan_far_from_unit_size() {
+    let generic = Matrix3::new(1.2, 0.1, -0.05, 0.02, 0.9, 0.1, 0.03, -0.1, 1.05);
+    let graded = Matrix3::new(1e-3, 0.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.1, 3e2);
+    for base in [generic, graded, -generic] {
+        for k in (-300..=300).step_by(20) {
+            let f = base * 10f64.powi(k);
+            if let Err(e) = every_density::<3, 9>(&f) {
+                panic!("{e}");
+            }
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(400))]
 

@@ -375,13 +375,12 @@ fn inverted_and_degenerate_states() {
     assert_eq!(sd.psi(&flat), f64::INFINITY);
 }
 
-/// Far from unit size (F = 10⁻³⁰⁰ … 10³⁰⁰ times a generic and a graded F,
-/// where FᵀF under- or overflows) the signed SVD keeps its relative
-/// accuracy, and the stretch models give ψ, P and the projected tangent
-/// without NaN (finite, or +∞ with zero derivatives). Before the SVD
-/// rescaled, F = 10⁻²⁰⁰ I and 10¹⁶⁰ I gave ψ = NaN.
+/// Far from unit size (F = 10⁻³⁰⁰ … 10³⁰⁰ times a generic, a graded and an
+/// inverted F, where FᵀF under- or overflows) the signed SVD keeps its
+/// relative accuracy (the NaN rule at those sizes is
+/// `adversarial::densities_never_nan_far_from_unit_size`).
 #[test]
-fn the_stretch_path_is_scale_safe() {
+fn the_signed_svd_is_scale_safe() {
     let generic = Matrix3::new(1.2, 0.1, -0.05, 0.02, 0.9, 0.1, 0.03, -0.1, 1.05);
     let graded = Matrix3::new(1e-3, 0.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.1, 3e2);
     for base in [generic, graded, -generic] {
@@ -396,32 +395,6 @@ fn the_stretch_path_is_scale_safe() {
                 (back - base * s).norm() <= 1e-14 * (base * s).norm(),
                 "10^{k}"
             );
-        }
-    }
-    let r = real_ogden();
-    let ogden = Ogden::new(&r.terms, r.kappa).unwrap();
-    let sd = SymmetricDirichlet::new(1.0).unwrap();
-    let sound = |e: &DensityEvaluation<3, 9>| {
-        let finite = e
-            .gradient
-            .iter()
-            .chain(e.hessian.iter())
-            .all(|x| x.is_finite());
-        let zero = e.gradient.iter().chain(e.hessian.iter()).all(|&x| x == 0.0);
-        (e.value.is_finite() && finite) || (e.value == f64::INFINITY && zero)
-    };
-    for s in [1e-300, 1e-200, 1e-160, 1e-120, 1e120, 1e160, 1e200, 1e300] {
-        for f in [generic * s, graded * s] {
-            for need in [Need::Energy, Need::Gradient, Need::Hessian(Projection::Abs)] {
-                let (a, b): (DensityEvaluation<3, 9>, DensityEvaluation<3, 9>) =
-                    (ogden.evaluate(&f, need), sd.evaluate(&f, need));
-                assert!(sound(&a), "Ogden at {s:e} {need:?}: {}", a.value);
-                assert!(
-                    sound(&b),
-                    "symmetric Dirichlet at {s:e} {need:?}: {}",
-                    b.value
-                );
-            }
         }
     }
 }
