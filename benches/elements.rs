@@ -224,35 +224,6 @@ fn materials(c: &mut Criterion) {
 // run. Run: `cargo bench --bench elements -- newton-path/`.
 // ---------------------------------------------------------------------------
 
-/// Corotated on the stretch trait: μ Σ(σᵢ − 1)² + λ/2 (Σσᵢ − 3)² (equal to
-/// the built-in on det F > 0, where the signed stretches are positive).
-struct CorotatedStretches(Lame);
-
-impl StretchDensity for CorotatedStretches {
-    fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
-        let tr = s.iter().fold(T::from(-(D as f64)), |a, &x| a + x);
-        s.iter().fold(T::zero(), |a, &x| a + (x - 1.0) * (x - 1.0)) * self.0.mu
-            + tr * tr * (0.5 * self.0.lambda)
-    }
-}
-
-impl EnergyDensity for CorotatedStretches {
-    stretch_kernels!();
-}
-
-/// ARAP on the stretch trait: μ Σ(σᵢ − 1)².
-struct ArapStretches(f64);
-
-impl StretchDensity for ArapStretches {
-    fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
-        s.iter().fold(T::zero(), |a, &x| a + (x - 1.0) * (x - 1.0)) * self.0
-    }
-}
-
-impl EnergyDensity for ArapStretches {
-    stretch_kernels!();
-}
-
 /// The HGO fiber model written as ψ(F) only, as a new user would: every
 /// derivative from the trait's AD defaults.
 struct HgoPsiOnly {
@@ -328,16 +299,8 @@ fn newton_path(c: &mut Criterion) {
         &x,
         SymmetricDirichlet::new(l.mu).expect("valid"),
     );
-    case(&mut g, "Corotated/polar-hand", &rest, &x, Corotated::new(l));
-    case(
-        &mut g,
-        "Corotated/stretches",
-        &rest,
-        &x,
-        CorotatedStretches(l),
-    );
-    case(&mut g, "Arap/polar-hand", &rest, &x, Arap::new(l));
-    case(&mut g, "Arap/stretches", &rest, &x, ArapStretches(l.mu));
+    case(&mut g, "Corotated/stretches", &rest, &x, Corotated::new(l));
+    case(&mut g, "Arap/stretches", &rest, &x, Arap::new(l));
     let (k1, k2) = (2.0 * l.mu, 1.5);
     let hgo = HolzapfelGasserOgden::new(l, k1, k2, 0.0, Vector3::x()).expect("valid");
     case(&mut g, "HGO/anisotropic-invariants", &rest, &x, hgo);

@@ -9,10 +9,10 @@
 //! |---|---|---|
 //! | [`LinearElastic`] | μ ε:ε + λ/2 tr²ε | small strain only |
 //! | [`StVK`] | μ E:E + λ/2 tr²E | softens in compression |
-//! | [`Corotated`] | μ‖S − I‖² + λ/2 tr²(S − I) | polar F = RS |
+//! | [`Corotated`] | μ‖S − I‖² + λ/2 tr²(S − I) | polar F = RS; in unsigned stretches ([`StretchDensity`](crate::StretchDensity)) |
 //! | [`NeoHookean`] | μ/2(I₁ − ln I₃ − D) + λ/8 ln² I₃ | +∞ for J ≤ 0 |
 //! | [`StableNeoHookean`] | μ'/2(I₁ − D) + λ'/2(J − α)² − μ'/2 ln(I₁ + 1) | finite under inversion |
-//! | [`Arap`] | μ‖F − R‖² | shape only |
+//! | [`Arap`] | μ‖F − R‖² | shape only; in unsigned stretches |
 //! | [`MooneyRivlin`] | C₁₀(Ī₁ − 3) + C₀₁(Ī₂ − 3) + κ/2 (J − 1)² | written in invariants ([`IsotropicDensity`](crate::IsotropicDensity)): no hand-coded kernel |
 //! | [`Ogden`] | Σₚ μₚ/αₚ (Σᵢ \|σᵢ\|^αₚ − 3) − μ̃(J − 1) + κ/2 (J − 1)² | real αₚ, in signed stretches ([`StretchDensity`](crate::StretchDensity)); finite when inverted |
 //! | [`SymmetricDirichlet`] | μ/4 Σᵢ (σᵢ² + σᵢ⁻² − 2) | in signed stretches; +∞ at σᵢ = 0 |

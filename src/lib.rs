@@ -138,7 +138,7 @@ pub use per_element::TetInfo;
 pub use projection::Projection;
 pub use scalar::Real;
 pub use stencil::{Stencil, StencilExt};
-pub use stretch::StretchDensity;
+pub use stretch::{StretchDensity, Stretches};
 pub use system::System;
 pub use term::{Elements, Term};
 pub use tet4::Tet4;
@@ -172,7 +172,7 @@ pub mod prelude {
     };
     pub use crate::scalar::Real;
     pub use crate::stencil::{Stencil, StencilExt};
-    pub use crate::stretch::StretchDensity;
+    pub use crate::stretch::{self, StretchDensity, Stretches};
     pub use crate::tet4::Tet4;
     pub use crate::{fiber_kernels, stretch_kernels};
     pub use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};

@@ -38,6 +38,14 @@
 //! stretch powers as (σ²)^(α/2) = |σ|^α and use J = Πσᵢ for the volume:
 //! both are invariant. Return +∞ where the model is undefined.
 //!
+//! **Unsigned stretches.** A model defined through the polar decomposition
+//! F = R S (R orthogonal, S = √(FᵀF)), such as corotated elasticity, is a
+//! function of S's eigenvalues, the singular values σᵢ ≥ 0, and is not
+//! invariant under the signed SVD's sign flips. It sets
+//! [`StretchDensity::STRETCHES`] to [`Stretches::Unsigned`]: the kernels
+//! then use F = U diag(σ) Vᵀ with σᵢ ≥ 0 (U a reflection when det F < 0);
+//! the eigensystem above holds for any orthogonal U and V.
+//!
 //! ψ(F) itself ([`psi`], what AD over F and [`crate::check`] see) takes the
 //! stretches' values from the same SVD and their derivatives from the
 //! closed-form eigenvalues of C = FᵀF: exact away from repeated singular
@@ -100,9 +108,32 @@ pub use nalgebra::SMatrix as KernelMatrix;
 /// not possible a second time: Rust would reject two blanket impls of
 /// [`EnergyDensity`](crate::EnergyDensity).)
 pub trait StretchDensity: Send + Sync {
-    /// ψ̂(σ₁, …, σ_D), energy per unit rest volume (area in 2D), for signed
-    /// stretches sorted by magnitude with the sign of det F on the last one.
+    /// Which stretches ψ̂ is written in (default [`Stretches::Signed`]).
+    const STRETCHES: Stretches = Stretches::Signed;
+
+    /// ψ̂(σ₁, …, σ_D), energy per unit rest volume (area in 2D), for
+    /// stretches sorted by magnitude; with [`Stretches::Signed`] the last
+    /// one carries the sign of det F, with [`Stretches::Unsigned`] all are
+    /// ≥ 0.
     fn psi_stretches<T: Real, const D: usize>(&self, sigma: &SVector<T, D>) -> T;
+}
+
+/// The singular values a [`StretchDensity`] is written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stretches {
+    /// The signed singular values of the rotation-variant SVD (U, V
+    /// rotations, σ_D < 0 exactly when det F < 0): an inverted element has
+    /// its own energy, which a model can use to push it back (module
+    /// documentation).
+    Signed,
+    /// The singular values σᵢ ≥ 0, the eigenvalues of the polar factor
+    /// S = √(FᵀF) (F = U diag(σ) Vᵀ with U a reflection when det F < 0): ψ
+    /// depends on FᵀF alone, so a mirrored element costs what the unmirrored
+    /// one does. For models defined through the polar decomposition
+    /// F = R S, such as corotated elasticity and ARAP, whose ψ̂ in signed
+    /// stretches, Σ(σᵢ − 1)², would not be invariant under the signed SVD's
+    /// sign flips.
+    Unsigned,
 }
 
 /// Implements every [`EnergyDensity`](crate::EnergyDensity) method of a [`StretchDensity`] type by
@@ -203,11 +234,28 @@ pub fn signed_svd<const D: usize>(f: &SMatrix<f64, D, D>) -> Option<SignedSvd<D>
     })
 }
 
+/// The SVD of F in the stretches `M` is written in: the signed SVD, with
+/// the last singular value and the last column of U negated for
+/// [`Stretches::Unsigned`] where it is negative.
+#[inline(always)]
+fn svd_for<M: StretchDensity + ?Sized, const D: usize>(
+    f: &SMatrix<f64, D, D>,
+) -> Option<SignedSvd<D>> {
+    let mut svd = signed_svd(f)?;
+    if M::STRETCHES == Stretches::Unsigned && svd.sigma[D - 1] < 0.0 {
+        svd.sigma[D - 1] = -svd.sigma[D - 1];
+        for r in 0..D {
+            svd.u[(r, D - 1)] = -svd.u[(r, D - 1)];
+        }
+    }
+    Some(svd)
+}
+
 /// ψ(F) = ψ̂(σ(F)) for any scalar (module documentation: values from the
 /// SVD, derivatives from the closed-form eigenvalues of C).
 pub fn psi<M: StretchDensity + ?Sized, T: Real, const D: usize>(m: &M, f: &SMatrix<T, D, D>) -> T {
     let f_re = f.map(|x| x.re());
-    let Some(svd) = signed_svd(&f_re) else {
+    let Some(svd) = svd_for::<M, D>(&f_re) else {
         return T::from(f64::NAN);
     };
     // For finite F, +∞ rather than NaN where ψ̂ overflows, as for the
@@ -345,7 +393,7 @@ fn psi_stress<M: StretchDensity + ?Sized, const D: usize>(
     m: &M,
     f: &SMatrix<f64, D, D>,
 ) -> (f64, SMatrix<f64, D, D>) {
-    let Some(svd) = signed_svd(f) else {
+    let Some(svd) = svd_for::<M, D>(f) else {
         return (f64::NAN, SMatrix::zeros());
     };
     let (psi, g) = crate::ad::forward_gradient_of(|x| m.psi_stretches(x), &svd.sigma);
@@ -398,7 +446,7 @@ fn hessian_into_baseline<M: StretchDensity + ?Sized, const D: usize, const DD: u
     e: &mut DensityEvaluation<D, DD>,
 ) {
     let () = AssertSquare::<D, DD>::OK;
-    let Some(svd) = signed_svd(f) else {
+    let Some(svd) = svd_for::<M, D>(f) else {
         e.value = f64::NAN;
         return;
     };

@@ -331,8 +331,13 @@ fn check_tet4_against_ad<M: EnergyDensity>(name: &str, m: M, rng: &mut Rng) {
         assert!(r.passed(), "{name}: {r}");
         let (w, g, h) = tet.energy_gradient_hessian(&x);
         let (w_ad, g_ad, h_ad) = ad::stencil_energy_gradient_hessian(&tet, &x);
+        // At rest w is a square of rounding errors (½ δxᵀHδx, δx ~ ε size),
+        // and the kernel and AD may reach it by different paths (corotated:
+        // the SVD's stretches against the polar iteration): compare there
+        // on that scale.
+        let w_floor = 1e2 * (f64::EPSILON * size).powi(2) * h_ad.norm();
         assert!(
-            (w - w_ad).abs() <= 1e-12 * w_ad.abs().max(1e-300),
+            (w - w_ad).abs() <= (1e-12 * w_ad.abs()).max(w_floor),
             "{name}: {w} vs {w_ad}"
         );
         // The bounds kept from before, on the full evaluation g, h:
@@ -667,9 +672,12 @@ fn check_tri3<M: EnergyDensity + Copy>(name: &str, m: M, rng: &mut Rng) {
         let r = check::tri3_with(&tri, &x, &Options::default().with_tolerances(1e-10, 1e-6));
         assert!(r.passed(), "{name}: {r}");
         let (w_ad, g_ad, h_ad) = tri3_by_ad(&tri, &x);
+        // At rest: a square of rounding errors, as for `Tet4` above.
+        let w_floor = 1e2 * (f64::EPSILON * size).powi(2) * h_ad.norm();
         assert!(
-            (tri.energy(&x) - w_ad).abs() <= 1e-12 * w_ad.abs().max(1e-300),
-            "{name}"
+            (tri.energy(&x) - w_ad).abs() <= (1e-12 * w_ad.abs()).max(w_floor),
+            "{name}: {} vs {w_ad}",
+            tri.energy(&x)
         );
         // The bounds kept from before, ‖g − g_AD‖₂ ≤ 1e-10 max(‖g_AD‖, 1e-3
         // ‖H_AD‖) and ‖H − H_AD‖_F ≤ 1e-10 ‖H_AD‖_F, on `check`'s max-norm

@@ -11,8 +11,9 @@
 //!   symmetry of the tangent;
 //! - closed-form uniaxial strain F = diag(s, 1, 1);
 //! - inadmissible states (ψ = +∞, never NaN, finite derivatives);
-//! - AD through the polar decomposition (Corotated, Arap) against central
-//!   differences of the hand-coded P, including det F < 0;
+//! - AD through the polar decomposition (Corotated, Arap) against their
+//!   stretch kernels and central differences of the kernels' P, including
+//!   det F < 0 and repeated singular values;
 //! - typed errors for bad parameters.
 //!
 //! The file is grouped by property, each test running over every material
@@ -733,10 +734,10 @@ fn models_without_ln_j_stay_finite_and_match_ad_when_inverted() {
 // AD through the polar decomposition
 // ---------------------------------------------------------------------------
 
-/// Checks, for Corotated and Arap at F, with `ergon::check`: the hand-coded
-/// P and tangent (δR from the Sylvester equation) against AD (dual numbers
+/// Checks, for Corotated and Arap at F, with `ergon::check`: the kernels'
+/// P and tangent (unsigned stretches, analytic eigensystem) against AD (dual numbers
 /// through the Newton polar iteration) and central differences of the
-/// hand-coded P (step 10⁻⁵, as before), plus Taylor orders.
+/// kernels' P (step 10⁻⁵, as before), plus Taylor orders.
 ///
 /// The bound kept from before is ‖FD − AD‖_F ≤ 10⁻⁷ max(‖AD‖_F, μ) for the
 /// tangent; `check` reports FD − hand and hand − AD, so it is enforced as
