@@ -423,7 +423,8 @@ pub struct Svd3 {
 }
 
 /// SVD of a 3 × 3 matrix from the symmetric eigen-decomposition of FᵀF
-/// (cyclic Jacobi) and a Gram–Schmidt completion of U.
+/// (in closed form, see `symmetric_eigen3`; cyclic Jacobi where that
+/// meets a triple eigenvalue) and a Gram–Schmidt completion of U.
 ///
 /// `signed = false`: σ ≥ 0 (U, V orthogonal, possibly reflections).
 /// `signed = true`: the rotation-variant SVD of Irving et al. (2004): U and V
@@ -491,10 +492,129 @@ fn rescaled(f: &Matrix3<f64>) -> (Matrix3<f64>, [f64; 2]) {
     )
 }
 
+/// cos(arccos(s)/3) for s ∈ [0, 1]: the root of 4c³ − 3c = s in
+/// [cos(π/6), 1]. A degree-5 fit (least squares on Chebyshev nodes, error
+/// 5.8·10⁻⁷) and one Halley step (cubic convergence: 4c³ − 3c has slope
+/// ≥ 6 there), within 2 units of 2⁻⁵³ (unit test).
+#[inline(always)]
+fn third_angle_cos(s: f64) -> f64 {
+    let s2 = s * s;
+    let c = (0.866_025_982_446_170_5 + 0.166_622_564_024_632_69 * s)
+        + s2 * ((-0.047_553_626_468_289_94 + 0.021_977_787_122_309_002 * s)
+            + s2 * (-0.009_054_173_664_948_02 + 0.001_981_907_265_849_747 * s));
+    let c2 = c * c;
+    let f = c * (4.0 * c2 - 3.0) - s;
+    let d1 = 12.0 * c2 - 3.0;
+    c - 2.0 * f * d1 / (2.0 * d1 * d1 - f * (24.0 * c))
+}
+
+/// Eigen-decomposition (Q, λ) of the symmetric positive semi-definite 3 × 3
+/// `c` (C = FᵀF in [`svd3`], trace a normal number) without iteration:
+///
+/// 1. the eigenvalue farthest from the other two, λ = q ± 2p cos(arccos|r|/3)
+///    (the trigonometric solution of the characteristic cubic, Smith 1961,
+///    with q = tr C/3, p² = ‖C − qI‖²/6, r = det((C − qI)/p)/2: r ≥ 0
+///    selects the largest eigenvalue, r < 0 the smallest), its gap to the
+///    others at least √3 p;
+/// 2. its eigenvector from the largest cross product of two rows of C − λI
+///    (a matrix of rank 2);
+/// 3. the other two in the orthogonal complement, from the closed-form
+///    eigenvectors of the 2 × 2 restriction, so that a (nearly) repeated
+///    pair costs nothing special and Q is orthogonal to rounding.
+///
+/// C is scaled by a power of two near 1/tr C first (exact), so no product
+/// leaves f64. The residual ‖CQ − QΛ‖ is O(ε‖C‖), as for Jacobi; `None`
+/// where the rows' cross products all vanish (a triple eigenvalue to
+/// rounding): the caller falls back to Jacobi. A diagonal C is returned as
+/// is (exactly). Cf. Eberly, "A Robust Eigensolver for 3 × 3 Symmetric
+/// Matrices" (2014), the same three steps with a different first one.
+#[inline(always)]
+fn symmetric_eigen3(c_in: &Matrix3<f64>) -> Option<(Matrix3<f64>, Vector3<f64>)> {
+    let (c01, c02, c12) = (c_in[(0, 1)], c_in[(0, 2)], c_in[(1, 2)]);
+    if c01 == 0.0 && c02 == 0.0 && c12 == 0.0 {
+        return Some((Matrix3::identity(), c_in.diagonal()));
+    }
+    let trace = c_in.trace();
+    debug_assert!(trace.is_normal() && trace > 0.0);
+    let exponent = ((trace.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    let c = c_in * power_of_two(-exponent);
+    let (c00, c11, c22) = (c[(0, 0)], c[(1, 1)], c[(2, 2)]);
+    let (c01, c02, c12) = (c[(0, 1)], c[(0, 2)], c[(1, 2)]);
+    let q = (c00 + c11 + c22) * (1.0 / 3.0);
+    let (d0, d1, d2) = (c00 - q, c11 - q, c22 - q);
+    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (c01 * c01 + c02 * c02 + c12 * c12);
+    let p = (p2 * (1.0 / 6.0)).sqrt();
+    let ip = 1.0 / p;
+    let (b00, b11, b22, b01, b02, b12) = (d0 * ip, d1 * ip, d2 * ip, c01 * ip, c02 * ip, c12 * ip);
+    let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+        + b02 * (b01 * b12 - b11 * b02);
+    let r = (0.5 * det).clamp(-1.0, 1.0);
+    let l0 = q + 2.0 * p * third_angle_cos(r.abs()).copysign(r);
+    let rows = [
+        Vector3::new(c00 - l0, c01, c02),
+        Vector3::new(c01, c11 - l0, c12),
+        Vector3::new(c02, c12, c22 - l0),
+    ];
+    let crosses = [
+        rows[0].cross(&rows[1]),
+        rows[0].cross(&rows[2]),
+        rows[1].cross(&rows[2]),
+    ];
+    let norms = crosses.map(|x| x.norm_squared());
+    let best = if norms[0] >= norms[1] && norms[0] >= norms[2] {
+        0
+    } else if norms[1] >= norms[2] {
+        1
+    } else {
+        2
+    };
+    let (v, n) = (crosses[best], norms[best]);
+    if n.is_nan() || n <= 0.0 {
+        return None;
+    }
+    let v0 = v * (1.0 / n.sqrt());
+    // e₁ = v × e_k/|v × e_k| for the smallest |v_k| (|v × e_k|² ≥ ⅔|v|²),
+    // from v itself, in parallel with v's normalization; e₂ = v₀ × e₁.
+    let (ax, ay, az) = (v.x.abs(), v.y.abs(), v.z.abs());
+    let e1 = if ax <= ay && ax <= az {
+        Vector3::new(0.0, v.z, -v.y) * (1.0 / (v.y * v.y + v.z * v.z).sqrt())
+    } else if ay <= az {
+        Vector3::new(-v.z, 0.0, v.x) * (1.0 / (v.x * v.x + v.z * v.z).sqrt())
+    } else {
+        Vector3::new(v.y, -v.x, 0.0) * (1.0 / (v.x * v.x + v.y * v.y).sqrt())
+    };
+    let e2 = v0.cross(&e1);
+    let (ce1, ce2) = (c * e1, c * e2);
+    let (a11, a12, a22) = (e1.dot(&ce1), e1.dot(&ce2), e2.dot(&ce2));
+    // The 2 × 2 restriction: with h = (a₂₂ − a₁₁)/2 and r = √(h² + a₁₂²), the
+    // eigenvector of mean + r is (a₁₂, h + r) for h ≥ 0 and (r − h, a₁₂)
+    // for h < 0 (no cancellation), of squared norm 2r(r + |h|); that of
+    // mean − r is its rotation by 90°.
+    let h = 0.5 * (a22 - a11);
+    let root = (h * h + a12 * a12).sqrt();
+    let mean = 0.5 * (a11 + a22);
+    let (w1, w2, l1, l2) = if root == 0.0 {
+        (e1, e2, mean, mean)
+    } else {
+        let k = 1.0 / (2.0 * root * (root + h.abs())).sqrt();
+        let (x, y) = if h >= 0.0 {
+            (a12 * k, (h + root) * k)
+        } else {
+            ((root - h) * k, a12 * k)
+        };
+        (e1 * x + e2 * y, e2 * x - e1 * y, mean + root, mean - root)
+    };
+    let back = power_of_two(exponent);
+    Some((
+        Matrix3::from_columns(&[v0, w1, w2]),
+        Vector3::new(l0, l1, l2) * back,
+    ))
+}
+
 /// The body of [`svd3`] for a finite F and its C = FᵀF.
 #[inline(always)]
 fn svd3_of_gram(f: &Matrix3<f64>, c: &Matrix3<f64>, signed: bool) -> Option<Svd3> {
-    let (q, lambda) = jacobi_eigen_inlined(c);
+    let (q, lambda) = symmetric_eigen3(c).unwrap_or_else(|| jacobi_eigen_inlined(c));
     // Descending, ties in index order: a three-element bubble sort (what a
     // stable sort does, without its general machinery).
     let mut order = [0usize, 1, 2];
@@ -786,5 +906,97 @@ mod tests {
         }
         check::<9>();
         check::<12>();
+    }
+
+    /// `third_angle_cos` solves 4c³ − 3c = s to rounding on [0, 1] and
+    /// matches cos(arccos(s)/3).
+    #[test]
+    fn the_third_angle_cosine_is_accurate() {
+        for i in 0..=100_000 {
+            let s = i as f64 / 100_000.0;
+            let c = third_angle_cos(s);
+            let exact = (s.acos() / 3.0).cos();
+            assert!((c - exact).abs() <= 3e-16, "s = {s}: {c} vs {exact}");
+            assert!(
+                (c * (4.0 * c * c - 3.0) - s).abs() <= 8.0 * f64::EPSILON,
+                "s = {s}"
+            );
+        }
+    }
+
+    /// The closed-form eigen-decomposition of C = FᵀF: residual
+    /// ‖CQ − QΛ‖ and ‖QᵀQ − I‖ at rounding level, eigenvalues equal to
+    /// Jacobi's within O(ε‖C‖), on random F and on the hard cases: (nearly)
+    /// repeated pairs and triples, rank 1 and 2, graded spectra, far from
+    /// unit size; a diagonal C exactly.
+    #[test]
+    fn the_closed_form_eigen_decomposition_is_backward_stable() {
+        let mut r = crate::linalg::Lcg(7);
+        let mut rotation = || {
+            let q = nalgebra::DMatrix::<f64>::from_fn(3, 3, |_, _| r.unit() - 0.5)
+                .qr()
+                .q();
+            Matrix3::from_fn(|i, j| q[(i, j)])
+        };
+        let mut cases: Vec<Matrix3<f64>> = Vec::new();
+        for k in 0..2000 {
+            let (u, v) = (rotation(), rotation());
+            let sigma = match k % 10 {
+                0 => Vector3::new(1.3, 0.8, 0.5),
+                1 => Vector3::new(1.2, 1.2 * (1.0 + 1e-9), 0.7),
+                2 => Vector3::new(1.2, 0.7, 0.7 * (1.0 + 1e-13)),
+                3 => Vector3::new(1.1, 1.1 * (1.0 + 1e-7), 1.1 * (1.0 - 1e-8)),
+                4 => Vector3::new(1.0, 1.0, 1.0 + 1e-15),
+                5 => Vector3::new(2.0, 2.0, 0.5),
+                6 => Vector3::new(1.5, 0.0, 0.0),
+                7 => Vector3::new(1.5, 0.3, 0.0),
+                8 => Vector3::new(1.0, 1e-4, 1e-8),
+                _ => Vector3::new(3.0, 1.0, 1e-3),
+            };
+            let f = u * Matrix3::from_diagonal(&sigma) * v.transpose();
+            let scale = [1.0, 2f64.powi(240), 2f64.powi(-240)][k % 3];
+            cases.push(f * scale);
+        }
+        cases.push(Matrix3::from_diagonal(&Vector3::new(1e15, 1.0, 1e-15)));
+        cases.push(Matrix3::new(1.0, 1e-170, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0));
+        let mut fallbacks = 0;
+        for f in &cases {
+            let c = f.tr_mul(f);
+            let Some((q, l)) = symmetric_eigen3(&c) else {
+                fallbacks += 1;
+                continue;
+            };
+            let norm = c.norm();
+            let residual = (c * q - q * Matrix3::from_diagonal(&l)).norm();
+            assert!(
+                residual <= 4e-15 * norm,
+                "residual {residual:e} of {norm:e}, F = {f}"
+            );
+            let orthogonality = (q.transpose() * q - Matrix3::identity()).norm();
+            assert!(
+                orthogonality <= 4e-15,
+                "QᵀQ − I: {orthogonality:e}, F = {f}"
+            );
+            let sorted = |v: Vector3<f64>| {
+                let mut v: Vec<f64> = v.iter().copied().collect();
+                v.sort_by(f64::total_cmp);
+                v
+            };
+            let (ours, jacobi) = (sorted(l), sorted(jacobi_eigen(&c).1));
+            for (a, b) in ours.iter().zip(&jacobi) {
+                assert!(
+                    (a - b).abs() <= 4e-15 * norm,
+                    "{ours:?} vs {jacobi:?}, F = {f}"
+                );
+            }
+        }
+        // Only the C = I + 10⁻¹⁷⁰ (e₀e₁ᵀ + e₁e₀ᵀ) case, where p² underflows
+        // to 0, falls back to Jacobi.
+        assert!(fallbacks <= 1, "{fallbacks} fallbacks");
+        let diagonal = Matrix3::from_diagonal(&Vector3::new(1e30, 1.0, 1e-30));
+        assert_eq!(
+            symmetric_eigen3(&diagonal),
+            Some((Matrix3::identity(), diagonal.diagonal()))
+        );
     }
 }
