@@ -629,24 +629,31 @@ fn svd3_of_gram(f: &Matrix3<f64>, c: &Matrix3<f64>, signed: bool) -> Option<Svd3
         q.column(order[2]).into_owned(),
     ]);
     let b = f * v;
-    let b0 = b.column(0).into_owned();
-    let s0 = b0.norm();
-    if s0.is_nan() || s0 <= 0.0 {
+    let (b0, raw) = (b.column(0).into_owned(), b.column(1).into_owned());
+    let n0 = b0.norm_squared();
+    if n0.is_nan() || n0 <= 0.0 {
         return None;
     }
+    let s0 = n0.sqrt();
     let u0 = b0 / s0;
-    // σ₁ is what is left of F v₁ after removing its u₀ part. It is rank
+    // σ₁ is what is left of F v₁ after removing its F v₀ part (projected
+    // with F v₀ itself, in parallel with its normalization). It is rank
     // deficiency only when that removal cancelled F v₁ to its rounding: a
     // graded F (diag(10¹⁵, 1, 10⁻¹⁵)) has σ₁ ≤ 10⁻¹⁵ σ₀ and loses nothing.
-    // A second projection makes u₁ orthogonal to u₀ to rounding even where
-    // the first one cancelled most of F v₁.
-    let raw = b.column(1).into_owned();
-    let b1 = raw - u0 * u0.dot(&raw);
-    let mut s1 = b1.norm();
-    let u1 = if s1 > 1e-300 && s1 > 1e-15 * raw.norm() {
+    // Where the removal cancelled more than half of F v₁, a second
+    // projection makes u₁ orthogonal to u₀ to rounding (elsewhere one
+    // projection leaves them orthogonal within a few units of rounding).
+    let b1 = raw - b0 * (b0.dot(&raw) / n0);
+    let (n1, n_raw) = (b1.norm_squared(), raw.norm_squared());
+    let mut s1 = n1.sqrt();
+    let u1 = if s1 > 1e-300 && n1 > 1e-30 * n_raw {
         let w = b1 / s1;
-        let w = w - u0 * u0.dot(&w);
-        w / w.norm()
+        if n1 >= 0.25 * n_raw {
+            w
+        } else {
+            let w = w - u0 * u0.dot(&w);
+            w / w.norm()
+        }
     } else {
         // Rank ≤ 1: any unit vector orthogonal to u₀.
         s1 = 0.0;
@@ -924,13 +931,10 @@ mod tests {
         }
     }
 
-    /// The closed-form eigen-decomposition of C = FᵀF: residual
-    /// ‖CQ − QΛ‖ and ‖QᵀQ − I‖ at rounding level, eigenvalues equal to
-    /// Jacobi's within O(ε‖C‖), on random F and on the hard cases: (nearly)
-    /// repeated pairs and triples, rank 1 and 2, graded spectra, far from
-    /// unit size; a diagonal C exactly.
-    #[test]
-    fn the_closed_form_eigen_decomposition_is_backward_stable() {
+    /// Hard cases for the SVD and the eigen-solver of FᵀF: F = U diag(σ) Vᵀ
+    /// with random rotations and (nearly) repeated pairs and triples, rank 1
+    /// and 2, graded spectra, at unit size and 2^±240 (in turns).
+    fn hard_deformations() -> Vec<Matrix3<f64>> {
         let mut r = crate::linalg::Lcg(7);
         let mut rotation = || {
             let q = nalgebra::DMatrix::<f64>::from_fn(3, 3, |_, _| r.unit() - 0.5)
@@ -957,6 +961,16 @@ mod tests {
             let scale = [1.0, 2f64.powi(240), 2f64.powi(-240)][k % 3];
             cases.push(f * scale);
         }
+        cases
+    }
+
+    /// The closed-form eigen-decomposition of C = FᵀF: residual
+    /// ‖CQ − QΛ‖ and ‖QᵀQ − I‖ at rounding level, eigenvalues equal to
+    /// Jacobi's within O(ε‖C‖), on [`hard_deformations`] and two more; a
+    /// diagonal C exactly.
+    #[test]
+    fn the_closed_form_eigen_decomposition_is_backward_stable() {
+        let mut cases = hard_deformations();
         cases.push(Matrix3::from_diagonal(&Vector3::new(1e15, 1.0, 1e-15)));
         cases.push(Matrix3::new(1.0, 1e-170, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0));
         let mut fallbacks = 0;
@@ -998,5 +1012,44 @@ mod tests {
             symmetric_eigen3(&diagonal),
             Some((Matrix3::identity(), diagonal.diagonal()))
         );
+    }
+
+    /// svd3, signed and unsigned, on [`hard_deformations`]: F rebuilt and U,
+    /// V orthogonal to rounding, σ equal to nalgebra's SVD within O(ε σ₀),
+    /// rotations and the sign of det F on σ₂ when signed, σ ≥ 0 otherwise.
+    ///
+    /// The graded σ = (1, 10⁻⁴, 10⁻⁸) rebuilds to 10⁻¹² only: through FᵀF,
+    /// v₁ and v₂ mix by ε‖C‖/(σ₁² − σ₂²) ≈ 10⁻⁸, which costs σ₁ · 10⁻⁸ (the
+    /// Jacobi solver this replaced lost 1.2 · 10⁻¹² there, the closed form
+    /// 0.7 · 10⁻¹²).
+    #[test]
+    fn svd3_is_accurate_on_hard_spectra() {
+        for (k, f) in hard_deformations().into_iter().enumerate() {
+            let reference = {
+                let mut s: Vec<f64> = f.singular_values().iter().copied().collect();
+                s.sort_by(|a, b| b.total_cmp(a));
+                s
+            };
+            let rebuild = if k % 10 == 8 { 2e-12 } else { 4e-15 };
+            for signed in [false, true] {
+                let s = svd3(&f, signed).unwrap();
+                let back = s.u * Matrix3::from_diagonal(&s.sigma) * s.v.transpose();
+                let error = (back - f).norm() / f.norm();
+                assert!(error <= rebuild, "{error:e}, F = {f}, signed {signed}");
+                for q in [s.u, s.v] {
+                    let orthogonality = (q.transpose() * q - Matrix3::identity()).norm();
+                    assert!(orthogonality <= 2.5e-15, "{orthogonality:e}, F = {f}");
+                }
+                for (a, b) in s.sigma.iter().zip(&reference) {
+                    let error = (a.abs() - b).abs() / reference[0];
+                    assert!(error <= 2e-15, "{} vs {reference:?}", s.sigma);
+                }
+                if signed {
+                    assert!(s.u.determinant() > 0.0 && s.v.determinant() > 0.0);
+                } else {
+                    assert!(s.sigma.iter().all(|&x| x >= 0.0));
+                }
+            }
+        }
     }
 }
