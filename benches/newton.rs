@@ -51,7 +51,7 @@ use std::time::{Duration, Instant};
 
 #[path = "../tests/common/fiber_psi.rs"]
 mod fiber_psi;
-use fiber_psi::{FiberPsi, FiberPsiI4};
+use fiber_psi::{FiberPsi, FiberPsiI4, FiberPsiSmooth};
 
 fn problem(n: usize) -> System {
     let mut sys = System::new();
@@ -186,8 +186,10 @@ fn cube(n: usize) -> System {
 /// The cube with the material `material`: `neo_hookean` (the built-in,
 /// hand-coded), `psi_fiber` (the same Neo-Hookean plus a fiber term along
 /// the cantilever's axis x, k₁ = μ, k₂ = 5, written as ψ(F) only: every
-/// derivative from AD; `tests/common/fiber_psi.rs`) or `psi_fiber_i4` (the
-/// same with I₄ from the prelude's `fourth_invariant`).
+/// derivative from AD; `tests/common/fiber_psi.rs`), `psi_fiber_i4` (the
+/// same with I₄ from the prelude's `fourth_invariant`) or `psi_fiber_smooth`
+/// (the fiber term for every I₄, not only in tension: no switch at I₄ = 1,
+/// which isolates what the switch costs Newton).
 fn cube_of(n: usize, material: &str) -> System {
     let mesh = tet_box([n; 3], Vector3::new(1.0, 1.0, 1.0));
     let mut sys = System::new();
@@ -202,6 +204,15 @@ fn cube_of(n: usize, material: &str) -> System {
                 k2: 5.0,
             };
             sys.add_tet_mesh("cube", &mesh, fiber, 1000.0)
+        }
+        "psi_fiber_smooth" => {
+            let fiber = FiberPsi {
+                lame,
+                a: Vector3::x(),
+                k1: lame.mu,
+                k2: 5.0,
+            };
+            sys.add_tet_mesh("cube", &mesh, FiberPsiSmooth(fiber), 1000.0)
         }
         "psi_fiber_i4" => {
             let fiber = FiberPsi {

@@ -22,8 +22,14 @@ pub struct FiberPsi {
 }
 
 impl FiberPsi {
-    /// ψ with I₄ from `i4` (called only where J > 0).
-    fn psi_with<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>, i4: impl FnOnce() -> T) -> T {
+    /// ψ with I₄ from `i4` (called only where J > 0); the fiber term for
+    /// I₄ > 1 only (`tension_only`) or for every I₄.
+    fn psi_with<T: Real, const D: usize>(
+        &self,
+        f: &SMatrix<T, D, D>,
+        tension_only: bool,
+        i4: impl FnOnce() -> T,
+    ) -> T {
         let j = det(f);
         if j <= 0.0 {
             return T::from(f64::INFINITY);
@@ -33,7 +39,7 @@ impl FiberPsi {
         let nh =
             (first_invariant(f) - D as f64) * (0.5 * mu) - ln_j * mu + ln_j * ln_j * (0.5 * lambda);
         let i4 = i4();
-        if i4 <= 1.0 {
+        if tension_only && i4 <= 1.0 {
             return nh;
         }
         let e = i4 - 1.0;
@@ -43,7 +49,7 @@ impl FiberPsi {
 
 impl EnergyDensity for FiberPsi {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.psi_with(f, || {
+        self.psi_with(f, true, || {
             // F a, then I₄ = |F a|², written out.
             let fa: [T; D] =
                 std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
@@ -60,6 +66,23 @@ pub struct FiberPsiI4(pub FiberPsi);
 
 impl EnergyDensity for FiberPsiI4 {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi_with(f, || fourth_invariant(f, &self.0.a))
+        self.0.psi_with(f, true, || fourth_invariant(f, &self.0.a))
+    }
+}
+
+/// The same material without the switch: the fiber term for every I₄, so
+/// that fibers resist compression too and ψ is smooth (C∞) across I₄ = 1.
+/// Not a model anyone should use for tissue; it isolates what the switch
+/// costs Newton (`benches/newton.rs`, `psi_fiber_smooth`).
+#[derive(Debug, Clone, Copy)]
+pub struct FiberPsiSmooth(pub FiberPsi);
+
+impl EnergyDensity for FiberPsiSmooth {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        self.0.psi_with(f, false, || {
+            let fa: [T; D] =
+                std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.0.a[k]));
+            fa.iter().fold(T::zero(), |s, v| s + *v * *v)
+        })
     }
 }
