@@ -11,9 +11,10 @@
 //!   ≈ 1,500 steps, see `tests/mpm.rs`);
 //! - `fluid_64k`: its 64³ setting, 65,536 particles, dt = 2·10⁻⁴;
 //! - `corotated_8k` / `neo_hookean_8k` / `psi_only_neo_hookean_8k`: the
-//!   8k scene with E = 400, ν = 0.2 through the built-in Corotated (polar
-//!   decomposition; Taichi's variant is fixed-corotated through an SVD, the
-//!   same ψ for uninverted F), the hand-coded Neo-Hookean, and a ψ-only
+//!   8k scene with E = 400, ν = 0.2 through the built-in Corotated (in
+//!   unsigned principal stretches, P through an SVD; Taichi's variant is
+//!   fixed-corotated through an SVD, the same ψ for uninverted F), the
+//!   hand-coded Neo-Hookean, and a ψ-only
 //!   Neo-Hookean through AD.
 //!
 //! Each at 1 and 2 threads. Particles start at the same pseudo-random
