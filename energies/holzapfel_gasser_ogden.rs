@@ -23,10 +23,13 @@ use crate::prelude::*;
 /// is C¹ with a Lipschitz gradient, not C². At an iterate with E_f > 0 the
 /// tangent is the tension side's, at E_f ≤ 0 the matrix's; both sides are
 /// valid curvatures (the jump is PSD), so Newton with a line search still
-/// descends and converges. Its local rate degrades only when the solution
-/// itself lies on E_f = 0, where iterates may alternate between the two
-/// one-sided tangents (`tests/anisotropic.rs` solves a case that crosses
-/// the switch).
+/// descends and converges. Its local rate degrades when the solution itself
+/// lies on or near E_f = 0, where iterates may alternate between the two
+/// one-sided tangents (`tests/suite/anisotropic.rs` solves a case that crosses
+/// the switch). A bent body has such elements around its neutral axis: on
+/// the 48k-tet benchmark cantilever a ψ(F) fiber model with this switch
+/// takes 5 + 4 Newton iterations for two steps where the same ψ without it
+/// takes 3 + 3 (exact solves; BENCHMARKS.md, session 15).
 ///
 /// Written as an [`AnisotropicDensity`]: P and the tangent come from AD over
 /// (I₁, I₂, J, I₄, I₅ [, I₆, I₇]) and the closed-form chain rule.
