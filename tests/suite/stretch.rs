@@ -157,6 +157,44 @@ fn real_ogden() -> RealOgdenInF {
 }
 
 /// `f`, or `f` with its third column negated (det F < 0).
+/// A model in unsigned stretches that no built-in covers:
+/// ψ̂ = Σ (σᵢ − 1)⁴ + (Σσᵢ − D)³ (σᵢ ≥ 0; odd in the stretches, so the
+/// signed SVD's flips would change it).
+struct QuarticUnsigned;
+
+impl StretchDensity for QuarticUnsigned {
+    const STRETCHES: Stretches = Stretches::Unsigned;
+
+    fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
+        let tr = s.iter().fold(T::from(-(D as f64)), |acc, &x| acc + x);
+        let d4 = s.iter().fold(T::zero(), |acc, &x| {
+            let d = x - 1.0;
+            acc + d * d * d * d
+        });
+        d4 + tr * tr * tr
+    }
+}
+
+impl EnergyDensity for QuarticUnsigned {
+    stretch_kernels!();
+}
+
+/// The same ψ written in F through the polar decomposition F = R S:
+/// tr (S − I)⁴ + tr³(S − I), differentiated by AD through the polar
+/// iteration (exact at repeated singular values, and for det F < 0 where
+/// R is a reflection).
+struct QuarticInF;
+
+impl EnergyDensity for QuarticInF {
+    fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let (_, s) = polar(f).expect("nonsingular");
+        let e = s - SMatrix::<T, D, D>::identity();
+        let e2 = e * e;
+        let tr = e.trace();
+        (e2 * e2).trace() + tr * tr * tr
+    }
+}
+
 fn maybe_inverted<const D: usize>(f: SMatrix<f64, D, D>, flip: bool) -> SMatrix<f64, D, D> {
     let mut f = f;
     if flip {
@@ -288,6 +326,24 @@ proptest! {
         let reference = real_ogden();
         let ogden = Ogden::new(&reference.terms, reference.kappa).unwrap();
         agree::<_, 3, 9>(&ogden, &f, ad::psi_stress_tangent(&reference, &f))?;
+    }
+
+    /// A model in unsigned stretches ([`Stretches::Unsigned`]) against AD
+    /// over F through the polar decomposition, at distinct and exactly
+    /// repeated σ (F = I included), inverted or not, in 3D and 2D.
+    #[test]
+    fn unsigned_stretch_kernels_match_ad_through_the_polar_factor(
+        f in distinct_deformation3(), r in repeated_deformation3(), g in deformation2(), flip in any::<bool>(),
+    ) {
+        for f in [f, r] {
+            let f = maybe_inverted(f, flip);
+            agree::<_, 3, 9>(&QuarticUnsigned, &f, ad::psi_stress_tangent(&QuarticInF, &f))?;
+        }
+        let g = maybe_inverted(g, flip);
+        agree::<_, 2, 4>(&QuarticUnsigned, &g, ad::psi_stress_tangent(&QuarticInF, &g))?;
+        // A mirrored F costs what F does.
+        let mirrored = maybe_inverted(f, !flip);
+        close(&[QuarticUnsigned.psi(&mirrored)], &[QuarticUnsigned.psi(&f)], 1e-13, 1.0)?;
     }
 
     /// Real exponents at repeated σ: the tangent against differences of P
