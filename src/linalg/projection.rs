@@ -525,7 +525,8 @@ fn third_angle_cos(s: f64) -> f64 {
 /// C is scaled by a power of two near 1/tr C first (exact), so no product
 /// leaves f64. The residual ‖CQ − QΛ‖ is O(ε‖C‖), as for Jacobi; `None`
 /// where the rows' cross products all vanish (a triple eigenvalue to
-/// rounding): the caller falls back to Jacobi. A diagonal C is returned as
+/// rounding, or C within ≈ 10⁻⁷⁷ of a multiple of I, where their squared
+/// norms underflow): the caller falls back to Jacobi. A diagonal C is returned as
 /// is (exactly). Cf. Eberly, "A Robust Eigensolver for 3 × 3 Symmetric
 /// Matrices" (2014), the same three steps with a different first one.
 #[inline(always)]
@@ -543,12 +544,15 @@ fn symmetric_eigen3(c_in: &Matrix3<f64>) -> Option<(Matrix3<f64>, Vector3<f64>)>
     let q = (c00 + c11 + c22) * (1.0 / 3.0);
     let (d0, d1, d2) = (c00 - q, c11 - q, c22 - q);
     let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (c01 * c01 + c02 * c02 + c12 * c12);
-    let p = (p2 * (1.0 / 6.0)).sqrt();
-    let ip = 1.0 / p;
-    let (b00, b11, b22, b01, b02, b12) = (d0 * ip, d1 * ip, d2 * ip, c01 * ip, c02 * ip, c12 * ip);
-    let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
-        + b02 * (b01 * b12 - b11 * b02);
-    let r = (0.5 * det).clamp(-1.0, 1.0);
+    // det(C − qI) alongside the root (entries ≤ 1 after the scaling, so no
+    // overflow); r = det((C − qI)/p)/2 = det(C − qI)/(2p³). Long before p³
+    // underflows, the squared norms of the cross products below (∝ p⁴) do,
+    // and Jacobi takes over.
+    let det =
+        d0 * (d1 * d2 - c12 * c12) - c01 * (c01 * d2 - c12 * c02) + c02 * (c01 * c12 - d1 * c02);
+    let p6 = p2 * (1.0 / 6.0);
+    let p = p6.sqrt();
+    let r = (det / (2.0 * p * p6)).clamp(-1.0, 1.0);
     let l0 = q + 2.0 * p * third_angle_cos(r.abs()).copysign(r);
     let rows = [
         Vector3::new(c00 - l0, c01, c02),
@@ -973,6 +977,11 @@ mod tests {
         let mut cases = hard_deformations();
         cases.push(Matrix3::from_diagonal(&Vector3::new(1e15, 1.0, 1e-15)));
         cases.push(Matrix3::new(1.0, 1e-170, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0));
+        // Where p³ nears and leaves f64's range.
+        let spread = Matrix3::new(0.0, 1.0, -0.7, 1.0, 0.0, 0.4, -0.7, 0.4, 0.0);
+        for tiny in [1e-52, 1e-101, 1e-105] {
+            cases.push(Matrix3::identity() + spread * tiny);
+        }
         let mut fallbacks = 0;
         for f in &cases {
             let c = f.tr_mul(f);
@@ -1004,9 +1013,10 @@ mod tests {
                 );
             }
         }
-        // Only the C = I + 10⁻¹⁷⁰ (e₀e₁ᵀ + e₁e₀ᵀ) case, where p² underflows
-        // to 0, falls back to Jacobi.
-        assert!(fallbacks <= 1, "{fallbacks} fallbacks");
+        // Only three cases fall back to Jacobi: C = I + 10⁻¹⁷⁰(e₀e₁ᵀ + e₁e₀ᵀ),
+        // where p² underflows to 0, and C within 10⁻¹⁰⁰ of I, where the
+        // cross products' squared norms (∝ p⁴) underflow.
+        assert!(fallbacks <= 3, "{fallbacks} fallbacks");
         let diagonal = Matrix3::from_diagonal(&Vector3::new(1e30, 1.0, 1e-30));
         assert_eq!(
             symmetric_eigen3(&diagonal),
