@@ -133,6 +133,34 @@ pub enum Stretches {
     /// F = R S, such as corotated elasticity and ARAP, whose ψ̂ in signed
     /// stretches, Σ(σᵢ − 1)², would not be invariant under the signed SVD's
     /// sign flips.
+    ///
+    /// ```
+    /// use ergon::prelude::*;
+    ///
+    /// /// ψ = μ Σ (σᵢ − 1)²: the distance to the nearest rotation (ARAP).
+    /// struct NearestRotation { mu: f64 }
+    ///
+    /// impl StretchDensity for NearestRotation {
+    ///     const STRETCHES: Stretches = Stretches::Unsigned;
+    ///     fn psi_stretches<T: Real, const D: usize>(&self, s: &SVector<T, D>) -> T {
+    ///         s.iter().fold(T::zero(), |acc, &x| acc + (x - 1.0) * (x - 1.0)) * self.mu
+    ///     }
+    /// }
+    /// impl EnergyDensity for NearestRotation {
+    ///     stretch_kernels!();
+    /// }
+    ///
+    /// let m = NearestRotation { mu: 1.0 };
+    /// let f = Matrix3::new(1.2, 0.1, 0.0, 0.0, 0.9, 0.1, 0.0, 0.0, 1.1);
+    /// let mirrored = f * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0));
+    /// // A mirrored element costs what the element does (in signed
+    /// // stretches its last term would be μ (σ₃ + 1)², not μ (σ₃ − 1)²).
+    /// let (psi, psi_mirrored): (f64, f64) = (m.psi(&f), m.psi(&mirrored));
+    /// assert!((psi_mirrored - psi).abs() < 1e-14);
+    /// let (_, p, _) = m.psi_stress_tangent::<3, 9>(&f); // AD over 3 stretches
+    /// let (_, p_f, _) = ergon::ad::psi_stress_tangent::<_, 3, 9>(&m, &f); // AD over F
+    /// assert!((p - p_f).norm() < 1e-12);
+    /// ```
     Unsigned,
 }
 
