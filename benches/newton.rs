@@ -194,35 +194,17 @@ fn cube_of(n: usize, material: &str) -> System {
     let mesh = tet_box([n; 3], Vector3::new(1.0, 1.0, 1.0));
     let mut sys = System::new();
     let lame = Lame::from_young_poisson(5e5, 0.4).unwrap();
+    let fiber = FiberPsi {
+        lame,
+        a: Vector3::x(),
+        k1: lame.mu,
+        k2: 5.0,
+    };
     let body = match material {
         "neo_hookean" => sys.add_tet_mesh("cube", &mesh, NeoHookean::new(lame), 1000.0),
-        "psi_fiber" => {
-            let fiber = FiberPsi {
-                lame,
-                a: Vector3::x(),
-                k1: lame.mu,
-                k2: 5.0,
-            };
-            sys.add_tet_mesh("cube", &mesh, fiber, 1000.0)
-        }
-        "psi_fiber_smooth" => {
-            let fiber = FiberPsi {
-                lame,
-                a: Vector3::x(),
-                k1: lame.mu,
-                k2: 5.0,
-            };
-            sys.add_tet_mesh("cube", &mesh, FiberPsiSmooth(fiber), 1000.0)
-        }
-        "psi_fiber_i4" => {
-            let fiber = FiberPsi {
-                lame,
-                a: Vector3::x(),
-                k1: lame.mu,
-                k2: 5.0,
-            };
-            sys.add_tet_mesh("cube", &mesh, FiberPsiI4(fiber), 1000.0)
-        }
+        "psi_fiber" => sys.add_tet_mesh("cube", &mesh, fiber, 1000.0),
+        "psi_fiber_smooth" => sys.add_tet_mesh("cube", &mesh, FiberPsiSmooth(fiber), 1000.0),
+        "psi_fiber_i4" => sys.add_tet_mesh("cube", &mesh, FiberPsiI4(fiber), 1000.0),
         other => panic!("unknown material {other}"),
     }
     .unwrap();

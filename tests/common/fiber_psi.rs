@@ -47,14 +47,18 @@ impl FiberPsi {
     }
 }
 
+impl FiberPsi {
+    /// F a, then I₄ = |F a|², written out.
+    fn i4_written_out<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
+        let fa: [T; D] =
+            std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
+        fa.iter().fold(T::zero(), |s, v| s + *v * *v)
+    }
+}
+
 impl EnergyDensity for FiberPsi {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.psi_with(f, true, || {
-            // F a, then I₄ = |F a|², written out.
-            let fa: [T; D] =
-                std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.a[k]));
-            fa.iter().fold(T::zero(), |s, v| s + *v * *v)
-        })
+        self.psi_with(f, true, || self.i4_written_out(f))
     }
 }
 
@@ -79,10 +83,6 @@ pub struct FiberPsiSmooth(pub FiberPsi);
 
 impl EnergyDensity for FiberPsiSmooth {
     fn psi<T: Real, const D: usize>(&self, f: &SMatrix<T, D, D>) -> T {
-        self.0.psi_with(f, false, || {
-            let fa: [T; D] =
-                std::array::from_fn(|i| (0..D).fold(T::zero(), |s, k| s + f[(i, k)] * self.0.a[k]));
-            fa.iter().fold(T::zero(), |s, v| s + *v * *v)
-        })
+        self.0.psi_with(f, false, || self.0.i4_written_out(f))
     }
 }
